@@ -1,0 +1,178 @@
+"""The ``ionoheal`` command line. Units at this edge: MPa, °C, mm, mm/min, km/s.
+
+Bad input ends with one line ``ionoheal: error: ...`` on stderr and exit status 2; set
+IONOHEAL_DEBUG=1 to see the traceback instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from calibration import figures
+from calibration.errors import InputError
+from calibration.synth import CONDITION_SETS, read_conditions, write_synthetic
+from calibration.tensile_data import (
+    atomic_write_text,
+    fmt_float,
+    read_tensile_dataset,
+    summarize,
+)
+from material import extensions, params
+from material.params import ParameterError
+from material.point import THERMAL_MODES, strain_path, uniaxial_curve
+
+KELVIN = 273.15
+
+
+def _material(spec: str, extension_specs: list[str] | None = None) -> params.Material:
+    mat = params.load(spec)
+    for item in extension_specs or []:
+        name, _, rest = item.partition(":")
+        if name not in extensions.REGISTRY:
+            raise InputError(f"--extension {item}: expected one of "
+                             f"{', '.join(sorted(extensions.REGISTRY))}")
+        coefs = {}
+        for pair in filter(None, rest.split(",")):
+            key, _, value = pair.partition("=")
+            try:
+                coefs[key.strip()] = float(value)
+            except ValueError:
+                raise InputError(f"--extension {item}: expected NAME:coef=value,...") from None
+        mat = mat.with_extension(name, **coefs)
+    return mat
+
+
+def cmd_params(args: argparse.Namespace) -> None:
+    sys.stdout.write(params.dumps(_material(args.name)))
+
+
+def point_csv(curve) -> str:
+    rows = ["strain,stress_MPa,plastic_strain,temperature_C"]
+    rows += [",".join(map(fmt_float, (e, s / 1e6, p, t - KELVIN))) for e, s, p, t in
+             zip(curve.strain, curve.stress_Pa, curve.plastic_strain, curve.temperature_K,
+                 strict=True)]
+    return "\n".join(rows) + "\n"
+
+
+def cmd_point(args: argparse.Namespace) -> None:
+    mat = _material(args.params, args.extension)
+    if args.thermal == "prescribed":
+        raise InputError("--thermal prescribed: needs a measured history; use a dataset with a "
+                         "temperature_C column instead")
+    path = strain_path(args.max_strain, args.steps, args.unload_to)
+    curve = uniaxial_curve(mat, args.temperature_C + KELVIN, args.strain_rate, path, args.thermal)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out, point_csv(curve))
+    if args.png:
+        figures.point_curves({f"{mat.name}, {args.temperature_C:g} °C": curve}, Path(args.png))
+    t_end = curve.temperature_K[-1] - KELVIN
+    print(f"wrote {out} ({len(curve.strain)} points, max stress "
+          f"{curve.stress_Pa.max() / 1e6:.3f} MPa, final T {t_end:.2f} °C)")
+
+
+def cmd_check(args: argparse.Namespace) -> None:
+    print(summarize(read_tensile_dataset(args.data)))
+
+
+def cmd_synth(args: argparse.Namespace) -> None:
+    mat = _material(args.params, args.extension)
+    conditions = read_conditions(args.conditions)
+    if args.max_strain is not None:
+        conditions = tuple(type(c)(c.temperature_C, c.strain_rate_per_s, c.crosshead_mm_per_min,
+                                   args.max_strain) for c in conditions)
+    out = write_synthetic(Path(args.out), mat, conditions, args.thermal, args.noise, args.seed,
+                          n_points=args.points, record_temperature=args.record_temperature)
+    print(f"wrote SYNTHETIC dataset {out} ({len(conditions)} curves)")
+
+
+def cmd_demo(args: argparse.Namespace) -> None:
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    mat = params.load("table7")
+    print("# Paper Table 7 parameter set with derived values\n")
+    print(params.dumps(mat))
+    curves = {}
+    for temp_C, rate, label in ((23, 0.0076, "23 °C, 10 mm/min"), (40, 0.0076, "40 °C, 10 mm/min"),
+                                (60, 0.0076, "60 °C, 10 mm/min"),
+                                (23, 22.7, "23 °C, 500 mm/s adiabatic")):
+        thermal = "adiabatic" if rate > 1 else "isothermal"
+        curve = uniaxial_curve(mat, temp_C + KELVIN, rate, strain_path(1.0, 1000), thermal)
+        curves[label] = curve
+        name = label.replace(" ", "").replace("°", "").replace(",", "_").replace("/", "p")
+        atomic_write_text(out / f"point_{name}.csv", point_csv(curve))
+    figures.point_curves(curves, out / "point_curves.png")
+    print("# Material-point curves (true strain, Cauchy stress), Table 7\n")
+    print(f"{'condition':28s} {'stress at 0.1':>14s} {'at 0.5':>8s} {'at 1.0':>8s} {'T end':>7s}")
+    for label, c in curves.items():
+        at = [np.interp(e, c.strain, c.stress_Pa) / 1e6 for e in (0.1, 0.5, 1.0)]
+        print(f"{label:28s} {at[0]:11.3f} MPa {at[1]:8.3f} {at[2]:8.3f} "
+              f"{c.temperature_K[-1] - KELVIN:6.2f}C")
+    print(f"\nwrote {out}/point_*.csv and {out}/point_curves.png")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="ionoheal", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("params", help="print a parameter set as TOML with derived values")
+    p.add_argument("name", help="preset name (table3, table7) or TOML file")
+    p.set_defaults(func=cmd_params)
+
+    p = sub.add_parser("point", help="uniaxial material-point curve at constant true strain rate")
+    p.add_argument("--params", default="table7")
+    p.add_argument("--temperature-C", type=float, default=23.0)
+    p.add_argument("--strain-rate", type=float, default=0.0076, help="true strain rate, 1/s")
+    p.add_argument("--max-strain", type=float, default=1.0, help="true (log) strain")
+    p.add_argument("--unload-to", type=float, default=None, help="unload to this strain")
+    p.add_argument("--steps", type=int, default=1000)
+    p.add_argument("--thermal", choices=THERMAL_MODES[:2], default="isothermal")
+    p.add_argument("--extension", action="append", metavar="NAME[:coef=value,...]")
+    p.add_argument("--out", default="curve.csv")
+    p.add_argument("--png", default=None, help="also plot the curve to this PNG")
+    p.set_defaults(func=cmd_point)
+
+    p = sub.add_parser("check", help="validate a tensile data directory and summarize it")
+    p.add_argument("data")
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("synth", help="write a SYNTHETIC tensile dataset from a parameter set")
+    p.add_argument("--params", default="table7")
+    p.add_argument("--conditions", default="stage1",
+                   help=f"a condition set ({', '.join(CONDITION_SETS)}) or a CSV file")
+    p.add_argument("--thermal", choices=THERMAL_MODES[:2], default="isothermal")
+    p.add_argument("--noise", type=float, default=0.01, help="relative stress noise (0.01 = 1 %%)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--points", type=int, default=200)
+    p.add_argument("--max-strain", type=float, default=None)
+    p.add_argument("--record-temperature", action="store_true",
+                   help="write the model temperature as the curves' temperature_C column")
+    p.add_argument("--extension", action="append", metavar="NAME[:coef=value,...]")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_synth)
+
+    p = sub.add_parser("demo", help="the main job on the bundled data")
+    p.add_argument("--out", default="out/demo")
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        args.func(args)
+    except (InputError, ParameterError, ValueError, OSError) as exc:
+        if os.environ.get("IONOHEAL_DEBUG"):
+            raise
+        print(f"ionoheal: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,134 @@
+"""Synthetic tensile datasets from a parameter set: the tool that tests hide effects with.
+
+Every dataset written here says SYNTHETIC in its manifest comment, with the parameter set,
+extensions, thermal mode, noise and seed that made it, so it can be regenerated exactly.
+
+Noise model: multiplicative Gaussian, stress * (1 + noise * N(0, 1)) per point, independent
+between points, drawn from numpy's default_rng(seed).
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from calibration.errors import InputError
+from calibration.tensile_data import TensileCurve, crosshead_to_rate, write_tensile_dataset
+from material.params import Material
+from material.point import strain_path, uniaxial_curve
+
+KELVIN = 273.15
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One test condition: initial temperature [°C] and nominal strain rate [1/s]."""
+
+    temperature_C: float
+    strain_rate_per_s: float
+    crosshead_mm_per_min: float | None = None
+    max_strain: float = 1.0
+
+    @property
+    def curve_id(self) -> str:
+        speed = (f"{self.crosshead_mm_per_min:g}mmpmin" if self.crosshead_mm_per_min
+                 else f"{self.strain_rate_per_s:.3g}ps")
+        return f"T{self.temperature_C:g}C_{speed}"
+
+
+def crosshead(temperature_C: float, mm_per_min: float, max_strain: float = 1.0) -> Condition:
+    return Condition(temperature_C, crosshead_to_rate(mm_per_min), mm_per_min, max_strain)
+
+
+# The paper's test programme (§2.3): 23 °C at 0.1–500 mm/s, and -40 to 60 °C at 10–500 mm/min.
+# Speeds between the end points are the ones §2.4 names (10, 25, 65, 180, 500 mm/min) and
+# decades of mm/s; temperatures -40, 0, 23, 40, 60 °C.
+CONDITION_SETS: dict[str, tuple[Condition, ...]] = {
+    "stage1": (crosshead(23, 10), crosshead(60, 10), crosshead(23, 500 * 60)),
+    "paper": (
+        *(crosshead(23, v * 60) for v in (0.1, 1.0, 10.0, 100.0, 500.0)),
+        *(crosshead(23, v) for v in (10, 25, 65, 180, 500)),
+        *(crosshead(t, v) for t in (-40, 0, 40, 60) for v in (10, 180, 500)),
+    ),
+}
+
+
+def read_conditions(spec: str) -> tuple[Condition, ...]:
+    """A named set (stage1, paper) or a CSV with temperature_C and a rate column.
+
+    CSV columns: temperature_C, strain_rate_per_s or crosshead_mm_per_min, optional max_strain.
+    """
+    if spec in CONDITION_SETS:
+        return CONDITION_SETS[spec]
+    path = Path(spec)
+    if not path.is_file():
+        raise InputError(f"{spec}: expected a condition set ({', '.join(CONDITION_SETS)}) "
+                         "or a CSV file of conditions")
+    out = []
+    with path.open(newline="") as fh:
+        rows = csv.DictReader(line for line in fh if not line.startswith("#"))
+        for line, row in enumerate(rows, start=2):
+            try:
+                temp = float(row["temperature_C"])
+                max_strain = float(row.get("max_strain") or 1.0)
+                if row.get("crosshead_mm_per_min"):
+                    out.append(crosshead(temp, float(row["crosshead_mm_per_min"]), max_strain))
+                else:
+                    out.append(Condition(temp, float(row["strain_rate_per_s"]), None, max_strain))
+            except (KeyError, TypeError, ValueError):
+                raise InputError(
+                    f"{path}:{line}: expected numbers in temperature_C and strain_rate_per_s "
+                    f"or crosshead_mm_per_min, got {dict(row)}") from None
+    if not out:
+        raise InputError(f"{path}: expected at least one condition row")
+    return tuple(out)
+
+
+def synthesize(
+    material: Material,
+    conditions: Sequence[Condition],
+    thermal: str = "isothermal",
+    noise: float = 0.01,
+    seed: int = 0,
+    n_points: int = 200,
+    steps_per_point: int = 5,
+    record_temperature: bool = False,
+) -> list[TensileCurve]:
+    """Material-point (measure = true) curves for each condition, with noise."""
+    if not 0 <= noise < 0.5:
+        raise InputError(f"--noise: expected a fraction in [0, 0.5), got {noise}")
+    rng = np.random.default_rng(seed)
+    curves = []
+    for cond in conditions:
+        path = strain_path(cond.max_strain, n_points * steps_per_point)
+        res = uniaxial_curve(material, cond.temperature_C + KELVIN, cond.strain_rate_per_s,
+                             path, thermal)
+        keep = slice(None, None, steps_per_point)
+        stress = res.stress_Pa[keep] / 1e6
+        stress = stress * (1.0 + noise * rng.standard_normal(stress.size))
+        history = res.temperature_K[keep] - KELVIN if record_temperature else None
+        curves.append(TensileCurve(
+            curve_id=cond.curve_id, temperature_C=cond.temperature_C,
+            strain_rate_per_s=cond.strain_rate_per_s,
+            crosshead_mm_per_min=cond.crosshead_mm_per_min, measure="true",
+            strain=res.strain[keep], stress_MPa=stress, temperature_history_C=history,
+            file=f"curves/{cond.curve_id}.csv"))
+    return curves
+
+
+def describe(material: Material, thermal: str, noise: float, seed: int) -> str:
+    ext = ";".join(f"{k}({','.join(f'{c}={v:g}' for c, v in v.items())})"
+                   for k, v in material.extensions.items()) or "none"
+    return (f"SYNTHETIC data made by 'ionoheal synth' (material-point model, data-format §2): "
+            f"params={material.name} extensions={ext} thermal={thermal} noise={noise:g} "
+            f"seed={seed}")
+
+
+def write_synthetic(out: Path, material: Material, conditions: Sequence[Condition],
+                    thermal: str, noise: float, seed: int, **kwargs) -> Path:
+    curves = synthesize(material, conditions, thermal, noise, seed, **kwargs)
+    return write_tensile_dataset(out, curves, describe(material, thermal, noise, seed))

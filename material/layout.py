@@ -1,0 +1,16 @@
+"""Slots of the packed float64 parameter array that every Numba kernel takes.
+
+The frozen dataclasses of :mod:`material.params` are the face of a parameter set; this array
+is its body, so kernels need no Python objects. All values are SI (Pa, K, kg/m3, J/kg, m/s).
+Extension coefficients follow the fixed slots; :mod:`material.extensions` assigns them.
+"""
+
+A, B, N, C, M, THETA_TRANS, THETA_MELT, EPS0 = range(8)
+NU, RHO = 8, 9
+CP, BETA, LATENT, T_SOLIDUS, T_LIQUIDUS, T_REF = 10, 11, 12, 13, 14, 15
+EOS_C0, EOS_S, EOS_GAMMA0 = 16, 17, 18
+N_E_POINTS = 19
+MAX_E_POINTS = 8
+E_T0 = 20  # temperatures of the E(T) table, K
+E_E0 = E_T0 + MAX_E_POINTS  # moduli of the E(T) table, Pa
+EXTENSIONS_START = E_E0 + MAX_E_POINTS

@@ -1,0 +1,314 @@
+"""Material parameter sets: frozen dataclasses (SI inside), TOML (units in the key names).
+
+TOML layout (every key has its unit in its name; MPa for stresses)::
+
+    name = "table7"
+    [johnson_cook]  A_MPa B_MPa n C m theta_trans_K theta_melt_K eps0_per_s
+    [elasticity]    T_K = [...]  E_MPa = [...]  nu  rho_kg_per_m3
+    [eos]           s  gamma0  c0_m_per_s (optional: Eq. 7 from E at the first T point)
+    [thermal]       cp_J_per_kgK beta latent_heat_J_per_kg T_solidus_K T_liquidus_K T_ref_K
+    [extensions.NAME]  coefficient = value ...   (see material.extensions.REGISTRY)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+from material import extensions, layout
+from material.elasticity import p_wave_speed, youngs_modulus
+
+PRESET_DIR = Path(__file__).resolve().parent / "presets"
+MPA = 1e6
+
+
+class ParameterError(ValueError):
+    """A parameter set is malformed; the message is one line naming source and key."""
+
+
+@dataclass(frozen=True)
+class JohnsonCook:
+    """Paper Eqs. 1–2. Stresses in Pa, temperatures in K, eps0 in 1/s."""
+
+    A_Pa: float
+    B_Pa: float
+    n: float
+    C: float
+    m: float
+    theta_trans_K: float
+    theta_melt_K: float
+    eps0_per_s: float
+
+
+@dataclass(frozen=True)
+class Elasticity:
+    """E(T) table (paper Table 2), held constant outside its range; constant nu."""
+
+    T_K: tuple[float, ...]
+    E_Pa: tuple[float, ...]
+    nu: float
+    rho_kg_per_m3: float
+
+
+@dataclass(frozen=True)
+class EquationOfState:
+    """Mie–Grüneisen with Us = c0 + s Up. c0 None means Eq. 7 from E(T_K[0]) and nu."""
+
+    s: float
+    gamma0: float
+    c0_m_per_s: float | None = None
+
+
+@dataclass(frozen=True)
+class Thermal:
+    """Heat capacity, inelastic heat fraction and latent heat over the melting range (Table 5).
+
+    cp = 2300 J/(kg K) is a polyethylene proxy: the paper gives no cp for Surlyn 8940.
+    """
+
+    cp_J_per_kgK: float = 2300.0
+    beta: float = 0.9
+    latent_heat_J_per_kg: float = 20800.0
+    T_solidus_K: float = 296.0
+    T_liquidus_K: float = 367.0
+    T_ref_K: float = 296.0
+
+
+@dataclass(frozen=True)
+class Material:
+    name: str
+    johnson_cook: JohnsonCook
+    elasticity: Elasticity
+    eos: EquationOfState
+    thermal: Thermal = Thermal()
+    extensions: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    @property
+    def c0_m_per_s(self) -> float:
+        """The EOS bulk sound speed: as given, else paper Eq. 7 from E(T_K[0])."""
+        if self.eos.c0_m_per_s is not None:
+            return self.eos.c0_m_per_s
+        return self.c0_eq7_m_per_s
+
+    @property
+    def c0_eq7_m_per_s(self) -> float:
+        el = self.elasticity
+        return p_wave_speed(el.E_Pa[0], el.nu, el.rho_kg_per_m3)
+
+    def replace_jc(self, **changes: float) -> Material:
+        return dataclasses.replace(
+            self, johnson_cook=dataclasses.replace(self.johnson_cook, **changes)
+        )
+
+    def with_extension(self, name: str, **coefficients: float) -> Material:
+        """A copy with extension `name` switched on (missing coefficients take defaults)."""
+        merged = {k: dict(v) for k, v in self.extensions.items()}
+        merged.setdefault(name, {}).update(coefficients)
+        out = dataclasses.replace(self, extensions=merged)
+        validate(out, f"extension {name}")
+        return out
+
+    def packed(self) -> np.ndarray:
+        """The float64 array the Numba kernels take (slots in :mod:`material.layout`)."""
+        jc, el, th = self.johnson_cook, self.elasticity, self.thermal
+        p = np.zeros(extensions.PACKED_SIZE)
+        p[: layout.EPS0 + 1] = (jc.A_Pa, jc.B_Pa, jc.n, jc.C, jc.m, jc.theta_trans_K,
+                                jc.theta_melt_K, jc.eps0_per_s)
+        p[layout.NU], p[layout.RHO] = el.nu, el.rho_kg_per_m3
+        p[layout.CP: layout.T_REF + 1] = (th.cp_J_per_kgK, th.beta, th.latent_heat_J_per_kg,
+                                          th.T_solidus_K, th.T_liquidus_K, th.T_ref_K)
+        p[layout.EOS_C0], p[layout.EOS_S] = self.c0_m_per_s, self.eos.s
+        p[layout.EOS_GAMMA0] = self.eos.gamma0
+        k = len(el.T_K)
+        p[layout.N_E_POINTS] = k
+        p[layout.E_T0: layout.E_T0 + k] = el.T_K
+        p[layout.E_E0: layout.E_E0 + k] = el.E_Pa
+        p[layout.EXTENSIONS_START:] = extensions.defaults()
+        for name, coefs in self.extensions.items():
+            for coef, value in coefs.items():
+                p[extensions.slot(name, coef)] = value
+        return p
+
+
+def _check(ok: bool, source: str, key: str, expected: str, got: object) -> None:
+    if not ok:
+        raise ParameterError(f"{source}: {key}: expected {expected}, got {got!r}")
+
+
+def validate(mat: Material, source: str = "parameters") -> None:
+    """Raise ParameterError naming the first bad value."""
+    jc, el, eos, th = mat.johnson_cook, mat.elasticity, mat.eos, mat.thermal
+    for key, value in {**dataclasses.asdict(jc), **dataclasses.asdict(th),
+                       "nu": el.nu, "rho_kg_per_m3": el.rho_kg_per_m3,
+                       "s": eos.s, "gamma0": eos.gamma0}.items():
+        _check(isinstance(value, int | float) and math.isfinite(value), source, key,
+               "a finite number", value)
+    _check(jc.A_Pa > 0, source, "johnson_cook.A_MPa", "A > 0", jc.A_Pa / MPA)
+    _check(jc.B_Pa >= 0, source, "johnson_cook.B_MPa", "B >= 0", jc.B_Pa / MPA)
+    _check(jc.n > 0, source, "johnson_cook.n", "n > 0", jc.n)
+    _check(jc.C >= 0, source, "johnson_cook.C", "C >= 0", jc.C)
+    _check(jc.m > 0, source, "johnson_cook.m", "m > 0", jc.m)
+    _check(jc.theta_trans_K > 0, source, "johnson_cook.theta_trans_K", "> 0 K",
+           jc.theta_trans_K)
+    _check(jc.theta_melt_K > jc.theta_trans_K, source, "johnson_cook.theta_melt_K",
+           f"theta_melt > theta_trans = {jc.theta_trans_K} K", jc.theta_melt_K)
+    _check(jc.eps0_per_s > 0, source, "johnson_cook.eps0_per_s", "> 0", jc.eps0_per_s)
+    _check(0.0 < el.nu < 0.5, source, "elasticity.nu", "nu in (0, 0.5)", el.nu)
+    _check(el.rho_kg_per_m3 > 0, source, "elasticity.rho_kg_per_m3", "> 0", el.rho_kg_per_m3)
+    k = len(el.T_K)
+    _check(1 <= k <= layout.MAX_E_POINTS and len(el.E_Pa) == k, source, "elasticity.E_MPa",
+           f"1 to {layout.MAX_E_POINTS} values, as many as T_K ({k})", len(el.E_Pa))
+    _check(all(e > 0 for e in el.E_Pa), source, "elasticity.E_MPa", "all > 0",
+           [e / MPA for e in el.E_Pa])
+    _check(all(b > a for a, b in zip(el.T_K, el.T_K[1:], strict=False)), source,
+           "elasticity.T_K", "strictly increasing temperatures", list(el.T_K))
+    _check(eos.s >= 0, source, "eos.s", ">= 0", eos.s)
+    _check(eos.gamma0 >= 0, source, "eos.gamma0", ">= 0", eos.gamma0)
+    _check(eos.c0_m_per_s is None or eos.c0_m_per_s > 0, source, "eos.c0_m_per_s", "> 0",
+           eos.c0_m_per_s)
+    _check(th.cp_J_per_kgK > 0, source, "thermal.cp_J_per_kgK", "> 0", th.cp_J_per_kgK)
+    _check(0 <= th.beta <= 1, source, "thermal.beta", "in [0, 1]", th.beta)
+    _check(th.latent_heat_J_per_kg >= 0, source, "thermal.latent_heat_J_per_kg", ">= 0",
+           th.latent_heat_J_per_kg)
+    _check(th.T_liquidus_K > th.T_solidus_K, source, "thermal.T_liquidus_K",
+           f"> T_solidus_K = {th.T_solidus_K}", th.T_liquidus_K)
+    for name, coefs in mat.extensions.items():
+        _check(name in extensions.REGISTRY, source, f"extensions.{name}",
+               f"one of {sorted(extensions.REGISTRY)}", name)
+        spec = {c.name: c for c in extensions.REGISTRY[name].coefficients}
+        for coef, value in coefs.items():
+            _check(coef in spec, source, f"extensions.{name}.{coef}", f"one of {sorted(spec)}",
+                   coef)
+            c = spec[coef]
+            _check(isinstance(value, int | float) and c.lower <= value <= c.upper, source,
+                   f"extensions.{name}.{coef}", f"a number in [{c.lower}, {c.upper}]", value)
+
+
+_SECTIONS = {
+    "johnson_cook": {"A_MPa", "B_MPa", "n", "C", "m", "theta_trans_K", "theta_melt_K",
+                     "eps0_per_s"},
+    "elasticity": {"T_K", "E_MPa", "nu", "rho_kg_per_m3"},
+    "eos": {"s", "gamma0", "c0_m_per_s"},
+    "thermal": {f.name for f in dataclasses.fields(Thermal)},
+}
+_REQUIRED = {"johnson_cook": _SECTIONS["johnson_cook"], "elasticity": _SECTIONS["elasticity"],
+             "eos": {"s", "gamma0"}, "thermal": set()}
+
+
+def from_dict(doc: dict, source: str) -> Material:
+    """Build and validate a Material from a parsed TOML document."""
+    for key in doc:
+        _check(key in _SECTIONS or key in {"name", "description", "extensions", "derived"},
+               source, key, f"a table among {sorted(_SECTIONS)} or extensions", key)
+    tables = {}
+    for section, allowed in _SECTIONS.items():
+        table = doc.get(section, {})
+        _check(isinstance(table, dict), source, section, "a table", table)
+        for key in table:
+            _check(key in allowed, source, f"{section}.{key}", f"one of {sorted(allowed)}", key)
+        for key in sorted(_REQUIRED[section] - set(table)):
+            raise ParameterError(f"{source}: {section}.{key}: missing")
+        tables[section] = table
+    jc_t, el_t = tables["johnson_cook"], tables["elasticity"]
+    try:
+        jc = JohnsonCook(
+            A_Pa=float(jc_t["A_MPa"]) * MPA, B_Pa=float(jc_t["B_MPa"]) * MPA,
+            n=float(jc_t["n"]), C=float(jc_t["C"]), m=float(jc_t["m"]),
+            theta_trans_K=float(jc_t["theta_trans_K"]),
+            theta_melt_K=float(jc_t["theta_melt_K"]), eps0_per_s=float(jc_t["eps0_per_s"]))
+        el = Elasticity(T_K=tuple(float(t) for t in _as_list(el_t["T_K"])),
+                        E_Pa=tuple(float(e) * MPA for e in _as_list(el_t["E_MPa"])),
+                        nu=float(el_t["nu"]), rho_kg_per_m3=float(el_t["rho_kg_per_m3"]))
+        eos_t = tables["eos"]
+        c0 = eos_t.get("c0_m_per_s")
+        eos = EquationOfState(s=float(eos_t["s"]), gamma0=float(eos_t["gamma0"]),
+                              c0_m_per_s=None if c0 is None else float(c0))
+        th = Thermal(**{k: float(v) for k, v in tables["thermal"].items()})
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"{source}: expected numbers: {exc}") from None
+    ext = doc.get("extensions", {})
+    _check(isinstance(ext, dict) and all(isinstance(v, dict) for v in ext.values()), source,
+           "extensions", "tables [extensions.NAME]", ext)
+    mat = Material(name=str(doc.get("name", Path(source).stem)), johnson_cook=jc,
+                   elasticity=el, eos=eos, thermal=th,
+                   extensions={k: dict(v) for k, v in ext.items()})
+    validate(mat, source)
+    return mat
+
+
+def _as_list(value: object) -> list:
+    return list(value) if isinstance(value, list | tuple) else [value]
+
+
+def load(name_or_path: str | Path) -> Material:
+    """A preset name (table3, table7, ...) or the path of a TOML file."""
+    path = Path(name_or_path)
+    if not path.suffix and not path.exists():
+        path = PRESET_DIR / f"{name_or_path}.toml"
+        if not path.exists():
+            presets = sorted(p.stem for p in PRESET_DIR.glob("*.toml"))
+            raise ParameterError(
+                f"{name_or_path}: expected a preset name ({', '.join(presets)}) or a TOML file")
+    if not path.is_file():
+        raise ParameterError(f"{path}: file not found")
+    try:
+        doc = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{path}: not valid TOML: {exc}") from None
+    return from_dict(doc, str(path))
+
+
+def to_dict(mat: Material) -> dict:
+    """The TOML document of a parameter set (MPa and units in key names)."""
+    jc, el, th = mat.johnson_cook, mat.elasticity, mat.thermal
+    eos = {"s": mat.eos.s, "gamma0": mat.eos.gamma0}
+    if mat.eos.c0_m_per_s is not None:
+        eos["c0_m_per_s"] = mat.eos.c0_m_per_s
+    doc = {
+        "name": mat.name,
+        "johnson_cook": {"A_MPa": jc.A_Pa / MPA, "B_MPa": jc.B_Pa / MPA, "n": jc.n, "C": jc.C,
+                         "m": jc.m, "theta_trans_K": jc.theta_trans_K,
+                         "theta_melt_K": jc.theta_melt_K, "eps0_per_s": jc.eps0_per_s},
+        "elasticity": {"T_K": list(el.T_K), "E_MPa": [e / MPA for e in el.E_Pa], "nu": el.nu,
+                       "rho_kg_per_m3": el.rho_kg_per_m3},
+        "eos": eos,
+        "thermal": dataclasses.asdict(th),
+    }
+    if mat.extensions:
+        doc["extensions"] = {k: dict(v) for k, v in mat.extensions.items()}
+    return doc
+
+
+def derived(mat: Material) -> dict[str, float]:
+    """Values computed from the set: Eq. 7's c0 and the moduli at 296 K."""
+    E = float(youngs_modulus(mat.packed(), 296.0))
+    nu = mat.elasticity.nu
+    return {
+        "c0_m_per_s": mat.c0_eq7_m_per_s,
+        "c0_used_by_eos_m_per_s": mat.c0_m_per_s,
+        "E_296K_MPa": E / MPA,
+        "shear_modulus_296K_MPa": E / (2 * (1 + nu)) / MPA,
+        "bulk_modulus_296K_MPa": E / (3 * (1 - 2 * nu)) / MPA,
+    }
+
+
+def dumps(mat: Material, with_derived: bool = True) -> str:
+    doc = to_dict(mat)
+    if with_derived:
+        doc["derived"] = derived(mat)
+    return tomli_w.dumps(doc)
+
+
+def save(mat: Material, path: str | Path) -> Path:
+    """Write the set as TOML atomically (no derived table: it is recomputed on load)."""
+    path = Path(path)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(dumps(mat, with_derived=False))
+    tmp.replace(path)
+    return path

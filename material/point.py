@@ -1,0 +1,129 @@
+"""Material-point driver: uniaxial stress at constant true strain rate (data-format §2).
+
+The axial log strain follows a prescribed path; the lateral strains are found by Newton on
+the consistent tangent so that the lateral Kirchhoff stress vanishes. The reported stress is
+the Cauchy stress tau / J with J = exp(tr eps_e) (plastic flow is isochoric).
+
+Thermal modes:
+- ``isothermal``: T stays at the initial temperature;
+- ``adiabatic``: rho cp dT = beta tau d eps_p, the work integrated by the trapezoidal rule and
+  the step repeated at the updated temperature until it no longer changes (second order);
+- ``prescribed``: T follows a measured history T(strain), linearly interpolated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from material import layout
+from material.params import Material
+from material.return_map import update
+
+THERMAL_MODES = ("isothermal", "adiabatic", "prescribed")
+_ISOTHERMAL, _ADIABATIC, _PRESCRIBED = range(3)
+
+
+@dataclass(frozen=True)
+class PointCurve:
+    """A uniaxial-stress response; strain is true (log) strain, stress Cauchy [Pa]."""
+
+    strain: np.ndarray
+    stress_Pa: np.ndarray
+    plastic_strain: np.ndarray
+    temperature_K: np.ndarray
+    time_s: np.ndarray
+
+
+@njit(cache=True)
+def _uniaxial_path(p, strain, dt, T0, mode, hist_strain, hist_T):
+    n = strain.size
+    stress = np.zeros(n)
+    eps_p_out = np.zeros(n)
+    T_out = np.full(n, T0)
+    if mode == _PRESCRIBED:
+        T_out[0] = np.interp(strain[0], hist_strain, hist_T)
+    eps_e = np.zeros((3, 3))
+    eps_p, T, q_old = 0.0, T_out[0], 0.0
+    ratio = -p[layout.NU]
+    heat = p[layout.BETA] / (p[layout.RHO] * p[layout.CP])
+    deps = np.zeros((3, 3))
+    for k in range(1, n):
+        d11 = strain[k] - strain[k - 1]
+        T_new = T
+        if mode == _PRESCRIBED:
+            T_new = np.interp(strain[k], hist_strain, hist_T)
+        for _ in range(20 if mode == _ADIABATIC else 1):
+            x = ratio * d11
+            for _ in range(50):
+                deps[0, 0], deps[1, 1], deps[2, 2] = d11, x, x
+                tau, ee, ep, D = update(p, eps_e, eps_p, deps, dt[k], T_new)
+                if abs(tau[1, 1]) <= 1e-12 * max(abs(tau[0, 0]), 1.0):
+                    break
+                x -= tau[1, 1] / (D[1, 1, 1, 1] + D[1, 1, 2, 2])
+            if mode != _ADIABATIC:
+                break
+            q_new = abs(tau[0, 0] - tau[1, 1])
+            T_next = T + heat * 0.5 * (q_old + q_new) * (ep - eps_p)
+            converged = abs(T_next - T_new) <= 1e-11 * T_next
+            T_new = T_next
+            if converged:
+                break
+        ratio = x / d11
+        eps_e, eps_p, T = ee, ep, T_new
+        q_old = abs(tau[0, 0] - tau[1, 1])
+        J = np.exp(eps_e[0, 0] + eps_e[1, 1] + eps_e[2, 2])
+        stress[k] = tau[0, 0] / J
+        eps_p_out[k] = eps_p
+        T_out[k] = T
+    return stress, eps_p_out, T_out
+
+
+def strain_path(max_strain: float, n_steps: int = 1000, unload_to: float | None = None
+                ) -> np.ndarray:
+    """Axial log strain from 0 to max_strain in n_steps, optionally back down to unload_to."""
+    if not max_strain > 0:
+        raise ValueError(f"max_strain: expected > 0, got {max_strain}")
+    path = np.linspace(0.0, max_strain, n_steps + 1)
+    if unload_to is not None:
+        if not 0 <= unload_to < max_strain:
+            raise ValueError(f"unload_to: expected in [0, max_strain), got {unload_to}")
+        down = np.linspace(max_strain, unload_to, max(2, n_steps // 4))
+        path = np.concatenate([path, down[1:]])
+    return path
+
+
+def uniaxial_curve(
+    material: Material,
+    temperature_K: float,
+    strain_rate_per_s: float,
+    strain: np.ndarray,
+    thermal: str = "isothermal",
+    temperature_history: tuple[np.ndarray, np.ndarray] | None = None,
+) -> PointCurve:
+    """Uniaxial-stress curve along an axial log-strain path at a constant |true strain rate|.
+
+    temperature_history: (strain, T_K) for ``thermal="prescribed"``.
+    """
+    if thermal not in THERMAL_MODES:
+        raise ValueError(f"thermal: expected one of {THERMAL_MODES}, got {thermal!r}")
+    if not strain_rate_per_s > 0:
+        raise ValueError(f"strain_rate_per_s: expected > 0, got {strain_rate_per_s}")
+    strain = np.asarray(strain, dtype=float)
+    steps = np.diff(strain)
+    if np.any(steps == 0):
+        raise ValueError("strain path: consecutive strains must differ")
+    dt = np.concatenate([[0.0], np.abs(steps) / strain_rate_per_s])
+    mode = THERMAL_MODES.index(thermal)
+    if mode == _PRESCRIBED:
+        if temperature_history is None:
+            raise ValueError("thermal='prescribed' needs temperature_history=(strain, T_K)")
+        hist_strain, hist_T = (np.asarray(a, dtype=float) for a in temperature_history)
+    else:
+        hist_strain, hist_T = np.zeros(1), np.zeros(1)
+    stress, eps_p, T = _uniaxial_path(
+        material.packed(), strain, dt, float(temperature_K), mode, hist_strain, hist_T
+    )
+    return PointCurve(strain, stress, eps_p, T, np.cumsum(dt))

@@ -1,0 +1,147 @@
+"""J2 return mapping with Johnson–Cook hardening: the one material-point update of the project.
+
+The increment contract (after matmodlab2) is
+
+    update(p, eps_e, eps_p, deps, dt, T) -> (tau, eps_e_new, eps_p_new, tangent)
+
+on logarithmic (Hencky) elastic strain: tau = K tr(eps_e) 1 + 2 G dev(eps_e) is the Kirchhoff
+stress, the return is the small-strain radial return applied in log space (Simo 1992; de Souza
+Neto et al. 2008 ch. 14), exact for isotropic elasticity. The plastic multiplier is implicit in
+the plastic strain rate (rate = d eps_p / dt), solved by bracketed Newton because the rate term
+has a kink at eps0 and hardening slope may be infinite at eps_p = 0 (n < 1).
+
+The FE model calls :func:`update_batch` over quadrature points; the SPH solver calls
+:func:`deviatoric_return` per particle on its Jaumann-rotated trial deviator. Both end in
+:func:`plastic_increment`, so the two solvers share one implementation of the law.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from material.elasticity import moduli
+from material.johnson_cook import flow_stress
+
+_TOL = 1e-13  # relative residual of the consistency condition
+_MAX_IT = 200  # bisection fallback needs at most ~60 halvings to reach _TOL
+
+
+@njit(cache=True)
+def plastic_increment(p, q_trial, G, eps_p, dt, T):
+    """Solve q_trial - 3 G dg = sigma_y(eps_p + dg, dg / dt, T) for the multiplier dg >= 0.
+
+    Returns (dg, sigma_y, H) where H = d sigma_y / d dg at the solution (hardening slope plus
+    rate slope / dt). dg = 0 when the trial state is inside the yield surface.
+    """
+    sy0, dsde, dsdr = flow_stress(p, eps_p, 0.0, T)
+    if q_trial <= sy0:
+        return 0.0, sy0, dsde
+    lo, hi = 0.0, q_trial / (3.0 * G)
+    x = (q_trial - sy0) / (3.0 * G + dsde) if np.isfinite(dsde) else 0.5 * hi
+    x = min(max(x, 1e-3 * hi), 0.999 * hi)
+    sy, H = sy0, dsde
+    for _ in range(_MAX_IT):
+        sy, dsde, dsdr = flow_stress(p, eps_p + x, x / dt, T)
+        H = dsde + dsdr / dt
+        f = q_trial - 3.0 * G * x - sy
+        if abs(f) <= _TOL * q_trial:
+            break
+        if f > 0.0:
+            lo = x
+        else:
+            hi = x
+        x_new = x + f / (3.0 * G + H)
+        if not (lo < x_new < hi):
+            x_new = 0.5 * (lo + hi)
+        x = x_new
+        if hi - lo <= 1e-16 * hi:
+            break
+    return x, sy, H
+
+
+@njit(cache=True)
+def equivalent_rate(deps, dt):
+    """von Mises equivalent of the deviatoric strain increment divided by dt [1/s]."""
+    tr = (deps[0, 0] + deps[1, 1] + deps[2, 2]) / 3.0
+    acc = 0.0
+    for i in range(3):
+        for j in range(3):
+            d = deps[i, j] - (tr if i == j else 0.0)
+            acc += d * d
+    return np.sqrt(2.0 / 3.0 * acc) / dt
+
+
+@njit(cache=True)
+def update(p, eps_e, eps_p, deps, dt, T):
+    """One increment at one material point (Hencky elasticity, J2 return in log space).
+
+    eps_e: (3, 3) elastic log strain at the start; eps_p: equivalent plastic strain; deps:
+    (3, 3) log strain increment; dt [s]; T [K]. Returns Kirchhoff stress [Pa], new elastic log
+    strain, new plastic strain and the consistent tangent d tau / d eps_e_trial, (3, 3, 3, 3)
+    with minor symmetries.
+    """
+    rate = equivalent_rate(deps, dt)
+    K, G, dlnE = moduli(p, T, rate)
+    trial = eps_e + deps
+    vol = trial[0, 0] + trial[1, 1] + trial[2, 2]
+    e_tr = trial.copy()
+    for i in range(3):
+        e_tr[i, i] -= vol / 3.0
+    eq_tr = np.sqrt(2.0 / 3.0 * np.sum(e_tr * e_tr))
+    dg, sy, H = plastic_increment(p, 3.0 * G * eq_tr, G, eps_p, dt, T)
+    scale = 1.0 - dg / eq_tr if dg > 0.0 else 1.0
+
+    eps_e_new = scale * e_tr
+    tau = 2.0 * G * eps_e_new
+    for i in range(3):
+        eps_e_new[i, i] += vol / 3.0
+        tau[i, i] += K * vol
+
+    # w = d ln E / d eps: the rate-dependent modulus makes K and G depend on deps itself.
+    w = np.zeros((3, 3))
+    if dlnE != 0.0 and rate > 0.0:
+        w = dlnE * (2.0 / 3.0) * (deps - np.trace(deps) / 3.0 * np.eye(3)) / (rate * dt * dt)
+    n_hat = e_tr / eq_tr if eq_tr > 0.0 else np.zeros((3, 3))
+    c_nn = 0.0
+    n_w = tau.copy()
+    if dg > 0.0:
+        c_nn = 4.0 * G * dg / (3.0 * eq_tr) - 4.0 * G * G / (3.0 * G + H)
+        n_w = tau - 6.0 * G * G * (eq_tr - dg) / (3.0 * G + H) * n_hat
+    D = np.empty((3, 3, 3, 3))
+    g2 = 2.0 * G * scale
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                for m in range(3):
+                    sym = 0.5 * ((i == k) * (j == m) + (i == m) * (j == k))
+                    dev = sym - (i == j) * (k == m) / 3.0
+                    D[i, j, k, m] = (
+                        K * (i == j) * (k == m) + g2 * dev + c_nn * n_hat[i, j] * n_hat[k, m]
+                        + n_w[i, j] * w[k, m]
+                    )
+    return tau, eps_e_new, eps_p + dg, D
+
+
+@njit(cache=True, parallel=True)
+def update_batch(p, eps_e, eps_p, deps, dt, T):
+    """:func:`update` over N points: eps_e, deps (N, 3, 3); eps_p, T (N,)."""
+    n = eps_p.shape[0]
+    tau = np.empty((n, 3, 3))
+    eps_e_new = np.empty((n, 3, 3))
+    eps_p_new = np.empty(n)
+    D = np.empty((n, 3, 3, 3, 3))
+    for q in prange(n):
+        tau[q], eps_e_new[q], eps_p_new[q], D[q] = update(p, eps_e[q], eps_p[q], deps[q], dt, T[q])
+    return tau, eps_e_new, eps_p_new, D
+
+
+@njit(cache=True)
+def deviatoric_return(p, s_trial, eps_p, dt, T, G):
+    """Radial return of a trial deviatoric stress s_trial (3, 3) [Pa] with shear modulus G.
+
+    Returns (s, eps_p_new, dg). Used by SPH after its Jaumann update s_trial = s + dt * ds/dt.
+    """
+    q_tr = np.sqrt(1.5 * np.sum(s_trial * s_trial))
+    dg, sy, _ = plastic_increment(p, q_tr, G, eps_p, dt, T)
+    if dg == 0.0:
+        return s_trial.copy(), eps_p, 0.0
+    return s_trial * (sy / q_tr), eps_p + dg, dg

@@ -1,0 +1,53 @@
+"""Specific internal energy and temperature, with the latent heat of paper Table 5.
+
+e(T) = cp (T - T_ref) + L * clip((T - T_solidus) / (T_liquidus - T_solidus), 0, 1)
+
+The latent heat is spread uniformly over the melting range, so e(T) is piecewise linear and
+has an exact inverse. e = 0 at the reference temperature T_ref (23 °C for the tests).
+"""
+
+from numba import njit
+
+from material import layout
+
+
+@njit(cache=True)
+def energy_from_temperature(p, T):
+    """Specific internal energy [J/kg] at temperature T [K]."""
+    cp, L = p[layout.CP], p[layout.LATENT]
+    t_sol, t_liq = p[layout.T_SOLIDUS], p[layout.T_LIQUIDUS]
+    melt = min(max((T - t_sol) / (t_liq - t_sol), 0.0), 1.0)
+    return cp * (T - p[layout.T_REF]) + L * (melt - _melt_fraction_at_ref(p))
+
+
+@njit(cache=True)
+def _melt_fraction_at_ref(p):
+    t_sol, t_liq = p[layout.T_SOLIDUS], p[layout.T_LIQUIDUS]
+    return min(max((p[layout.T_REF] - t_sol) / (t_liq - t_sol), 0.0), 1.0)
+
+
+@njit(cache=True)
+def temperature_from_energy(p, e):
+    """Inverse of :func:`energy_from_temperature`: T [K] from e [J/kg]."""
+    cp, L = p[layout.CP], p[layout.LATENT]
+    t_sol, t_liq = p[layout.T_SOLIDUS], p[layout.T_LIQUIDUS]
+    e_sol = energy_from_temperature(p, t_sol)
+    e_liq = energy_from_temperature(p, t_liq)
+    if e <= e_sol:
+        return t_sol + (e - e_sol) / cp
+    if e >= e_liq:
+        return t_liq + (e - e_liq) / cp
+    return t_sol + (e - e_sol) / (cp + L / (t_liq - t_sol))
+
+
+@njit(cache=True)
+def melt_fraction(p, T):
+    """Liquid fraction in [0, 1] at temperature T [K]."""
+    t_sol, t_liq = p[layout.T_SOLIDUS], p[layout.T_LIQUIDUS]
+    return min(max((T - t_sol) / (t_liq - t_sol), 0.0), 1.0)
+
+
+@njit(cache=True)
+def adiabatic_temperature_rise(p, plastic_work_density):
+    """data-format §2: rho cp dT = beta * (plastic work per volume) [J/m3] -> dT [K]."""
+    return p[layout.BETA] * plastic_work_density / (p[layout.RHO] * p[layout.CP])

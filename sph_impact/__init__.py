@@ -1,0 +1,1 @@
+"""sph_impact package."""

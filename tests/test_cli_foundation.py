@@ -1,0 +1,114 @@
+"""End to end: the foundation commands of the ionoheal command line."""
+
+import csv
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from calibration.synth import crosshead as condition
+from calibration.synth import synthesize, write_synthetic
+from calibration.tensile_data import read_tensile_dataset
+from material.point import strain_path, uniaxial_curve
+
+
+def run_cli(*args: str, check: bool = True) -> subprocess.CompletedProcess:
+    out = subprocess.run([sys.executable, "-m", "calibration.cli", *args],
+                         capture_output=True, text=True)
+    if check:
+        assert out.returncode == 0, out.stderr
+    return out
+
+
+def test_point_command_writes_the_documented_columns(tmp_path, table7) -> None:
+    path = tmp_path / "curve.csv"
+    run_cli("point", "--params", "table7", "--temperature-C", "23", "--strain-rate", "0.0076",
+            "--max-strain", "1.0", "--out", str(path))
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == ["strain", "stress_MPa", "plastic_strain", "temperature_C"]
+    api = uniaxial_curve(table7, 296.15, 0.0076, strain_path(1.0, 1000))
+    np.testing.assert_allclose([float(r["stress_MPa"]) for r in rows], api.stress_Pa / 1e6,
+                               rtol=1e-15)
+    assert float(rows[-1]["temperature_C"]) == pytest.approx(23.0, abs=1e-12)
+
+
+def test_point_command_adiabatic_heats(tmp_path) -> None:
+    path = tmp_path / "hot.csv"
+    run_cli("point", "--strain-rate", "22.7", "--thermal", "adiabatic", "--out", str(path))
+    with path.open() as fh:
+        last = list(csv.DictReader(fh))[-1]
+    assert float(last["temperature_C"]) > 30.0
+
+
+def test_params_command_prints_set_and_derived_values() -> None:
+    out = run_cli("params", "table7").stdout
+    assert "A_MPa = 16.5237" in out
+    assert "c0_m_per_s = 703.4757" in out
+    assert "shear_modulus_296K_MPa" in out and "bulk_modulus_296K_MPa" in out
+
+
+def test_synth_then_check_round_trip(tmp_path) -> None:
+    data = tmp_path / "syn"
+    run_cli("synth", "--params", "table7", "--conditions", "stage1", "--noise", "0.01",
+            "--seed", "3", "--extension", "rate_dependent_modulus:k_E=0.05", "--out", str(data))
+    manifest = (data / "manifest.csv").read_text()
+    assert manifest.startswith("# SYNTHETIC")
+    assert "rate_dependent_modulus(k_E=0.05)" in manifest and "seed=3" in manifest
+    summary = run_cli("check", str(data)).stdout
+    assert "3" in summary and "T23C_10mmpmin" in summary
+
+
+def test_synth_without_noise_is_the_point_curve_and_seeds_reproduce(tmp_path, table7) -> None:
+    cond = condition(40, 10)
+    clean = synthesize(table7, [cond], noise=0.0, n_points=50, steps_per_point=4)[0]
+    ref = uniaxial_curve(table7, 313.15, cond.strain_rate_per_s, strain_path(1.0, 200))
+    np.testing.assert_array_equal(clean.stress_MPa, ref.stress_Pa[::4] / 1e6)
+    a = synthesize(table7, [cond], noise=0.01, seed=7, n_points=50)[0]
+    b = synthesize(table7, [cond], noise=0.01, seed=7, n_points=50)[0]
+    np.testing.assert_array_equal(a.stress_MPa, b.stress_MPa)
+    rel = a.stress_MPa[1:] / clean.stress_MPa[1:] - 1
+    assert 0.005 < rel.std() < 0.015  # 1 % noise, 50 points
+
+
+def test_synth_api_writes_a_readable_dataset(tmp_path, table7) -> None:
+    out = write_synthetic(tmp_path / "d", table7, [condition(23, 10), condition(60, 500)],
+                          "adiabatic", 0.0, 1, n_points=20, record_temperature=True)
+    ds = read_tensile_dataset(out)
+    assert "SYNTHETIC" in ds.comment
+    assert [c.curve_id for c in ds.curves] == ["T23C_10mmpmin", "T60C_500mmpmin"]
+    assert ds.curves[1].temperature_history_C[-1] > 60.0
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["params", "table9"], "expected a preset name"),
+    (["point", "--max-strain", "-1", "--out", "x.csv"], "max_strain: expected > 0"),
+    (["point", "--strain-rate", "0", "--out", "x.csv"], "strain_rate_per_s: expected > 0"),
+    (["point", "--extension", "nope", "--out", "x.csv"], "--extension nope: expected one of"),
+    (["point", "--extension", "rate_dependent_modulus:k_E=abc", "--out", "x.csv"],
+     "expected NAME:coef=value"),
+    (["check", "no/such/dir"], "no/such/dir"),
+    (["synth", "--conditions", "nowhere.csv", "--out", "o"], "nowhere.csv: expected a condition"),
+    (["synth", "--noise", "0.9", "--out", "o"], "--noise: expected a fraction"),
+])
+def test_bad_input_gives_one_line_and_status_2(tmp_path, args, message) -> None:
+    out = subprocess.run([sys.executable, "-m", "calibration.cli", *args], capture_output=True,
+                         text=True, cwd=tmp_path)
+    assert out.returncode == 2
+    assert "Traceback" not in out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ionoheal: error: ")
+    assert message in lines[0]
+
+
+def test_check_reports_a_bad_dataset_with_file_and_line(tmp_path) -> None:
+    data = tmp_path / "bad"
+    (data / "curves").mkdir(parents=True)
+    (data / "manifest.csv").write_text(
+        "curve_id,file,temperature_C,strain_rate_per_s,crosshead_mm_per_min,measure\n"
+        "c1,curves/c1.csv,296.15,,10,true\n")
+    (data / "curves" / "c1.csv").write_text("strain,stress_MPa\n0,0\n0.1,10\n")
+    out = run_cli("check", str(data), check=False)
+    assert out.returncode == 2
+    assert "manifest.csv:2: column 'temperature_C'" in out.stderr and "kelvin" in out.stderr
