@@ -91,6 +91,42 @@ def cmd_synth(args: argparse.Namespace) -> None:
     print(f"wrote SYNTHETIC dataset {out} ({len(conditions)} curves)")
 
 
+def cmd_tensile(args: argparse.Namespace) -> int:
+    from tqdm import tqdm  # noqa: PLC0415 - keeps the light commands fast to start
+
+    from fem_tensile import TensileCondition, TensileOptions, run_tensile  # noqa: PLC0415
+
+    mat = _material(args.params, args.extension)
+    condition = TensileCondition(args.temperature_C, args.crosshead_mm_per_min,
+                                 args.max_strain, args.thermal)
+    fields_at = tuple(float(s) for s in args.fields_at.split(",") if s) if args.fields_at else ()
+    options = TensileOptions(mesh=args.mesh, thickness_mm=args.thickness_mm,
+                             fields_at_strain=fields_at)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with tqdm(total=args.max_strain, unit="strain", bar_format="{l_bar}{bar}| {n:.3f}/"
+              "{total:.3f} [{elapsed}<{remaining}]", disable=args.quiet) as bar:
+        def progress(strain: float) -> None:
+            bar.update(strain - bar.n)
+
+        result = run_tensile(mat, condition, options, progress)
+    atomic_write_text(out / "curve.csv", result.csv())
+    (out / "fields").mkdir(exist_ok=True)
+    for strain, mesh in result.fields.items():
+        mesh.write(out / "fields" / f"strain_{strain:.3f}.vtu")
+    figures.tensile_curve(result, out / "curve.png",
+                          f"{mat.name}, {args.temperature_C:g} °C, "
+                          f"{args.crosshead_mm_per_min:g} mm/min, {args.thermal}, {args.mesh}")
+    print(f"wrote {out}/curve.csv, {out}/curve.png and {len(result.fields)} VTU fields "
+          f"({result.steps} steps, {result.newton_iterations} Newton iterations, "
+          f"{result.wall_s:.1f} s)")
+    if not result.completed:
+        print(f"ionoheal: error: {result.message}; the curve up to there is in {out}/curve.csv",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -156,6 +192,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_synth)
 
+    p = sub.add_parser("tensile", help="FE simulation of the half ASTM D1708 tensile test")
+    p.add_argument("--params", default="table7")
+    p.add_argument("--temperature-C", type=float, default=23.0)
+    p.add_argument("--crosshead-mm-per-min", type=float, default=10.0)
+    p.add_argument("--max-strain", type=float, default=2.0, help="engineering strain")
+    p.add_argument("--thermal", choices=("adiabatic", "isothermal"), default="adiabatic")
+    p.add_argument("--mesh", choices=("coarse", "default", "fine"), default="default")
+    p.add_argument("--thickness-mm", type=float, default=2.0)
+    p.add_argument("--fields-at", default="0.5,1.0,1.5,2.0",
+                   help="engineering strains at which VTU fields are written (comma list)")
+    p.add_argument("--extension", action="append", metavar="NAME[:coef=value,...]")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_tensile)
+
     p = sub.add_parser("demo", help="the main job on the bundled data")
     p.add_argument("--out", default="out/demo")
     p.set_defaults(func=cmd_demo)
@@ -165,13 +216,13 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        args.func(args)
+        status = args.func(args)
     except (InputError, ParameterError, ValueError, OSError) as exc:
         if os.environ.get("IONOHEAL_DEBUG"):
             raise
         print(f"ionoheal: error: {exc}", file=sys.stderr)
         return 2
-    return 0
+    return status or 0
 
 
 if __name__ == "__main__":

@@ -1,1 +1,6 @@
-"""fem_tensile package."""
+"""Quasi-static finite-strain tensile model of the half ASTM D1708 dog-bone (scikit-fem)."""
+
+from fem_tensile.run import TensileCondition, TensileOptions, TensileResult, run_tensile
+from fem_tensile.solver import SolverOptions
+
+__all__ = ["SolverOptions", "TensileCondition", "TensileOptions", "TensileResult", "run_tensile"]

@@ -102,10 +102,12 @@ def uniaxial_curve(
     strain: np.ndarray,
     thermal: str = "isothermal",
     temperature_history: tuple[np.ndarray, np.ndarray] | None = None,
+    time_s: np.ndarray | None = None,
 ) -> PointCurve:
     """Uniaxial-stress curve along an axial log-strain path at a constant |true strain rate|.
 
-    temperature_history: (strain, T_K) for ``thermal="prescribed"``.
+    temperature_history: (strain, T_K) for ``thermal="prescribed"``. time_s: the times of the
+    path's points, for a rate that varies (then strain_rate_per_s is not used).
     """
     if thermal not in THERMAL_MODES:
         raise ValueError(f"thermal: expected one of {THERMAL_MODES}, got {thermal!r}")
@@ -115,7 +117,12 @@ def uniaxial_curve(
     steps = np.diff(strain)
     if np.any(steps == 0):
         raise ValueError("strain path: consecutive strains must differ")
-    dt = np.concatenate([[0.0], np.abs(steps) / strain_rate_per_s])
+    if time_s is None:
+        dt = np.concatenate([[0.0], np.abs(steps) / strain_rate_per_s])
+    else:
+        dt = np.concatenate([[0.0], np.diff(np.asarray(time_s, dtype=float))])
+        if dt.size != strain.size or np.any(dt[1:] <= 0):
+            raise ValueError("time_s: expected increasing times, one per strain point")
     mode = THERMAL_MODES.index(thermal)
     if mode == _PRESCRIBED:
         if temperature_history is None:

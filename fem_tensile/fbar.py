@@ -1,0 +1,169 @@
+"""Hex8 internal force and tangent with a mean-dilatation F-bar (variational form).
+
+Linear hexahedra lock under isochoric plastic flow; F-bar replaces the dilatation at each
+quadrature point by the element's mean one (de Souza Neto, Peric, Djordjevic & Owen 1996; the
+mean J_bar = int J dV0 / V0 of Simo, Taylor & Pister 1985 rather than J at the centre, which
+fails the patch test on distorted elements):
+
+    Fbar = (J_bar / J)^(1/3) F,     r_A = sum_q w_q P(Fbar) : dFbar/du_A
+
+Writing Fbar = exp(a) F with a = (ln J_bar - ln J) / 3 gives closed-form first and second
+derivatives in the nodal dofs (A = node a, component i; g_a = F^-T dN_a):
+
+    dFbar/du_A = exp(a) (a_A F + e_i (x) dN_a),   a_A = (d ln J_bar/du_A - g_a,i) / 3
+    d2 ln J/du_A du_B = -g_b,i g_a,j,   dJ/du_A = J g_a,i
+
+so the tangent K_AB = sum_q w_q [dFbar_A : dP/dF : dFbar_B + P : d2Fbar/du_A du_B] is exactly
+consistent (and symmetric).
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from fem_tensile import linalg3
+from fem_tensile.finite_strain import point_update
+
+NODES = 8
+NDOF = 3 * NODES
+
+
+@njit(cache=True)
+def _deformation_gradient(u, dN):
+    """F = I + sum_a u_a (x) dN_a for one element's (8, 3) displacements and gradients."""
+    F = np.eye(3)
+    for a in range(NODES):
+        for i in range(3):
+            for j in range(3):
+                F[i, j] += u[a, i] * dN[a, j]
+    return F
+
+
+@njit(cache=True)
+def _rows_times(rows, m):
+    out = np.empty_like(rows)
+    for a in range(rows.shape[0]):
+        for j in range(3):
+            out[a, j] = rows[a, 0] * m[0, j] + rows[a, 1] * m[1, j] + rows[a, 2] * m[2, j]
+    return out
+
+
+@njit(cache=True)
+def _accumulate_dilatation(dJbar, d2Jbar, g, wJ, with_tangent):
+    """Add w J d(ln J)/du_A and w d2J/du_A du_B of one point (dJ/du_A = J g_a,i,
+    d2J/du_A du_B = J (g_a,i g_b,j - g_b,i g_a,j))."""
+    for a in range(NODES):
+        for i in range(3):
+            dJbar[3 * a + i] += wJ * g[a, i]
+    if not with_tangent:
+        return
+    for a in range(NODES):
+        for i in range(3):
+            for b in range(NODES):
+                for j in range(3):
+                    d2Jbar[3 * a + i, 3 * b + j] += wJ * (g[a, i] * g[b, j] - g[b, i] * g[a, j])
+
+
+@njit(cache=True)
+def _add_tangent(Ke, A, F, dN, g, d2Jbar, dlnJbar, vol_J, aA, PdN, PF, alpha, wq):
+    """Ke += wq [dFbar_A : A : dFbar_B + P : d2Fbar/du_A du_B] (scalar loops: no temporaries)."""
+    # AF = A : F;  Y_B = dP/dF : dFbar_B / alpha = a_B AF + A[:, :, j, :] dN_b
+    AF = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for k in range(3):
+                for m in range(3):
+                    acc += A[i, j, k, m] * F[k, m]
+            AF[i, j] = acc
+    Y = np.empty((NDOF, 3, 3))
+    FY = np.empty(NDOF)
+    for b in range(NODES):
+        for j in range(3):
+            B_ = 3 * b + j
+            fy = 0.0
+            for i in range(3):
+                for k in range(3):
+                    acc = aA[B_] * AF[i, k]
+                    for m in range(3):
+                        acc += A[i, k, j, m] * dN[b, m]
+                    Y[B_, i, k] = acc
+                    fy += F[i, k] * acc
+            FY[B_] = fy
+    a2 = alpha * alpha
+    for a in range(NODES):
+        for i in range(3):
+            A_ = 3 * a + i
+            for B_ in range(NDOF):
+                b, j = B_ // 3, B_ % 3
+                yd = Y[B_, i, 0] * dN[a, 0] + Y[B_, i, 1] * dN[a, 1] + Y[B_, i, 2] * dN[a, 2]
+                mat = a2 * (aA[A_] * FY[B_] + yd)
+                d2ln_bar = d2Jbar[A_, B_] / vol_J - dlnJbar[A_] * dlnJbar[B_]
+                a_AB = (d2ln_bar + g[b, i] * g[a, j]) / 3.0
+                geo = alpha * ((a_AB + aA[A_] * aA[B_]) * PF + aA[A_] * PdN[B_]
+                               + aA[B_] * PdN[A_])
+                Ke[A_, B_] += wq * (mat + geo)
+
+
+@njit(cache=True, parallel=True)
+def element_system(p, dN, w, u_e, cp_inv, eps_e, eps_p, dt, T, with_tangent):
+    """Element residuals (nel, 24) and tangents (nel, 24, 24), and the trial states.
+
+    dN (nel, nq, 8, 3) reference shape gradients [1/m];
+    w (nel, nq) quadrature weights times |det J| [m3]; u_e (nel, 8, 3) nodal displacements [m];
+    states per point: cp_inv, eps_e (nel, nq, 3, 3), eps_p, T (nel, nq). The last return value
+    is the smallest det(F) seen (<= 0 means an inverted element).
+    """
+    nel, nq = w.shape
+    r = np.zeros((nel, NDOF))
+    K = np.zeros((nel, NDOF, NDOF)) if with_tangent else np.zeros((1, NDOF, NDOF))
+    cp_new = np.empty_like(cp_inv)
+    ee_new = np.empty_like(eps_e)
+    ep_new = np.empty_like(eps_p)
+    tau_out = np.empty_like(eps_e)
+    min_J = np.full(nel, np.inf)
+    for e in prange(nel):
+        # pass 1: F, J and spatial gradients at each point; the mean dilatation and its
+        # first and second derivatives in the element dofs
+        Fs = np.empty((nq, 3, 3))
+        Js = np.empty(nq)
+        gs = np.empty((nq, NODES, 3))
+        vol_J = 0.0
+        dJbar = np.zeros(NDOF)
+        d2Jbar = np.zeros((NDOF, NDOF))
+        for q in range(nq):
+            Fs[q] = _deformation_gradient(u_e[e], dN[e, q])
+            Js[q] = linalg3.det(Fs[q])
+            min_J[e] = min(min_J[e], Js[q])
+            if Js[q] <= 0.0:
+                break
+            gs[q] = _rows_times(dN[e, q], linalg3.inv(Fs[q]))
+            wJ = w[e, q] * Js[q]
+            vol_J += wJ
+            _accumulate_dilatation(dJbar, d2Jbar, gs[q], wJ, with_tangent)
+        if min_J[e] <= 0.0:
+            continue
+        # J_bar = vol_J / V0; d ln J_bar = dJbar / vol_J; d2 ln J_bar = d2Jbar/vol_J - d d
+        dlnJbar = dJbar / vol_J
+        vol0 = w[e].sum()
+        for q in range(nq):
+            F, g = Fs[q], gs[q]
+            alpha = (vol_J / vol0 / Js[q]) ** (1.0 / 3.0)
+            P, A, cp_new[e, q], ee_new[e, q], ep_new[e, q], tau_out[e, q] = point_update(
+                p, alpha * F, cp_inv[e, q], eps_e[e, q], eps_p[e, q], dt, T[e, q],
+                with_tangent)
+            aA = np.empty(NDOF)
+            PdN = np.empty(NDOF)  # P : (e_i (x) dN_a) = (P dN_a)_i
+            for a in range(NODES):
+                for i in range(3):
+                    aA[3 * a + i] = (dlnJbar[3 * a + i] - g[a, i]) / 3.0
+                    PdN[3 * a + i] = (P[i, 0] * dN[e, q, a, 0] + P[i, 1] * dN[e, q, a, 1]
+                                      + P[i, 2] * dN[e, q, a, 2])
+            PF = np.sum(P * F)
+            wq = w[e, q]
+            for A_ in range(NDOF):
+                r[e, A_] += wq * alpha * (aA[A_] * PF + PdN[A_])
+            if not with_tangent:
+                continue
+            _add_tangent(K[e], A, F, dN[e, q], g, d2Jbar, dlnJbar, vol_J, aA, PdN, PF,
+                         alpha, wq)
+    return r, K, cp_new, ee_new, ep_new, tau_out, min_J.min()

@@ -1,0 +1,167 @@
+"""run_tensile: one simulated tensile test, the entry point that calibration calls in-process.
+
+Outputs (all whole-specimen quantities, SI inside):
+- engineering strain = crosshead displacement / 22 mm; engineering stress = force / initial
+  gauge section (4.8 mm x thickness);
+- true strain at the gauge centre = ln of the axial stretch of the elements touching x = 0,
+  true stress = force / current area of the x = 0 section;
+- gauge temperature = mean over the narrow section's quadrature points (and the maximum).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fem_tensile.discretization import discretize
+from fem_tensile.solver import ConvergenceError, LoadStepper, SolverOptions, StepRecord
+from fem_tensile.specimen import Specimen, dogbone, prismatic_bar
+from material.params import Material
+
+KELVIN = 273.15
+THERMAL_MODES = ("isothermal", "adiabatic", "prescribed")
+
+
+@dataclass(frozen=True)
+class TensileCondition:
+    """A test: initial temperature [°C], crosshead speed [mm/min], final engineering strain."""
+
+    temperature_C: float
+    crosshead_mm_per_min: float
+    max_strain: float = 2.0
+    thermal: str = "adiabatic"
+    # (engineering strain, temperature °C) for thermal = "prescribed"
+    temperature_history: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+
+    def __post_init__(self) -> None:
+        if self.thermal not in THERMAL_MODES:
+            raise ValueError(f"thermal: expected one of {THERMAL_MODES}, got {self.thermal!r}")
+        if not self.crosshead_mm_per_min > 0:
+            raise ValueError(f"crosshead speed: expected > 0 mm/min, got "
+                             f"{self.crosshead_mm_per_min}")
+        if not self.max_strain > 0:
+            raise ValueError(f"max strain: expected > 0, got {self.max_strain}")
+        if self.thermal == "prescribed" and self.temperature_history is None:
+            raise ValueError("thermal 'prescribed' needs a temperature history")
+
+
+@dataclass(frozen=True)
+class TensileOptions:
+    specimen: str = "dogbone"  # or "bar" (prismatic, for verification)
+    mesh: str = "default"
+    thickness_mm: float = 2.0
+    solver: SolverOptions = field(default_factory=SolverOptions)
+    fields_at_strain: tuple[float, ...] = ()  # engineering strains at which VTU fields are kept
+    bar_elements: tuple[int, int, int] = (16, 3, 2)
+
+
+@dataclass(frozen=True, eq=False)
+class TensileResult:
+    strain_eng: np.ndarray
+    stress_eng_Pa: np.ndarray
+    strain_true: np.ndarray
+    stress_true_Pa: np.ndarray
+    temperature_K: np.ndarray  # gauge mean
+    temperature_max_K: np.ndarray
+    plastic_strain_gauge: np.ndarray  # mean over the narrow section
+    steps: int
+    newton_iterations: int
+    wall_s: float
+    completed: bool
+    message: str
+    fields: dict = field(default_factory=dict)  # eng strain -> meshio.Mesh
+
+    def csv(self) -> str:
+        rows = ["strain_eng,stress_eng_MPa,strain_true,stress_true_MPa,temperature_C"]
+        for e, s, et, st, T in zip(self.strain_eng, self.stress_eng_Pa, self.strain_true,
+                                   self.stress_true_Pa, self.temperature_K, strict=True):
+            rows.append(f"{e:.8g},{s / 1e6:.8g},{et:.8g},{st / 1e6:.8g},{T - KELVIN:.6g}")
+        return "\n".join(rows) + "\n"
+
+
+def _specimen(options: TensileOptions) -> Specimen:
+    if options.specimen == "bar":
+        n = options.bar_elements
+        return prismatic_bar(thickness_mm=options.thickness_mm, n_length=n[0], n_width=n[1],
+                             n_thickness=n[2])
+    if options.specimen == "dogbone":
+        return dogbone(options.mesh, options.thickness_mm)
+    raise ValueError(f"specimen: expected 'dogbone' or 'bar', got {options.specimen!r}")
+
+
+def _fields(spec: Specimen, rec: StepRecord):
+    import meshio  # noqa: PLC0415 - only needed when fields are asked for
+
+    mesh = spec.mesh
+    u = rec.u.reshape(-1, 3)
+    dev_q = rec.state.q.mean(axis=1)
+    return meshio.Mesh(
+        points=mesh.p.T + u, cells=[("hexahedron", mesh.t.T)],
+        point_data={"displacement_m": u},
+        cell_data={"plastic_strain": [rec.state.eps_p.mean(axis=1)],
+                   "temperature_C": [rec.state.T.mean(axis=1) - KELVIN],
+                   "von_mises_kirchhoff_MPa": [dev_q / 1e6]})
+
+
+def run_tensile(material: Material, condition: TensileCondition,
+                options: TensileOptions | None = None,
+                progress: Callable[[float], None] | None = None) -> TensileResult:
+    """Simulate one tensile test. Never raises on non-convergence: the result says
+    ``completed=False`` with the message and holds the curve computed so far.
+
+    progress, when given, is called with the engineering strain after each converged step.
+    """
+    options = options or TensileOptions()
+    t0 = time.perf_counter()
+    spec = _specimen(options)
+    disc = discretize(spec.mesh)
+    history = None
+    if condition.thermal == "prescribed":
+        h_strain, h_T = (np.asarray(a, float) for a in condition.temperature_history)
+
+        def history(strain: float) -> float:
+            return float(np.interp(strain, h_strain, h_T)) + KELVIN
+
+    stepper = LoadStepper(disc, spec, material.packed(),
+                          condition.crosshead_mm_per_min * 1e-3 / 60.0, condition.thermal,
+                          options.solver, history)
+    # elements touching the centre plane, for the local axial stretch
+    centre_nodes = np.unique(spec.centre_faces)
+    centre_el = np.flatnonzero(np.isin(spec.mesh.t, centre_nodes).any(axis=0))
+    vol = disc.w[centre_el].sum(axis=1)
+    gauge = spec.gauge_elements
+    x0 = spec.mesh.p
+    T0 = history(0.0) if history is not None else condition.temperature_C + KELVIN
+    rows = [(0.0, 0.0, 0.0, 0.0, T0, T0, 0.0)]
+    fields = {}
+    wanted = sorted(options.fields_at_strain)
+
+    def on_step(rec: StepRecord) -> None:
+        strain = rec.delta_m / spec.gauge_length_m
+        u = rec.u.reshape(-1, 3).T
+        area = spec.centre_area(x0 + u)
+        ue = disc.gather(rec.u)[centre_el]
+        column = np.einsum("eac,ea->ec", ue, disc.dN_c[centre_el, :, 0])  # F e_x - e_x
+        column[:, 0] += 1.0
+        stretch = np.linalg.norm(column, axis=1)
+        true_strain = float(np.sum(vol * np.log(stretch)) / vol.sum())
+        Tg = rec.state.T[gauge]
+        rows.append((strain, rec.force_N / spec.section_m2, true_strain,
+                     rec.force_N / (spec.symmetry_factor * area), float(Tg.mean()),
+                     float(Tg.max()), float(rec.state.eps_p[gauge].mean())))
+        while wanted and strain >= wanted[0] - 1e-9:
+            fields[wanted.pop(0)] = _fields(spec, rec)
+        if progress is not None:
+            progress(strain)
+
+    completed, message = True, "completed"
+    try:
+        stepper.run(condition.max_strain, condition.temperature_C + KELVIN, on_step)
+    except ConvergenceError as exc:
+        completed, message = False, str(exc)
+    steps, iters = stepper.steps, stepper.newton_iterations
+    arr = np.array(rows)
+    return TensileResult(*arr.T, steps, iters, time.perf_counter() - t0, completed, message, fields)

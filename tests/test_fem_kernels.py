@@ -1,0 +1,125 @@
+"""Tier 2a: the finite-strain point update and the F-bar Hex8 element, against derivatives
+and exact solutions."""
+
+import numpy as np
+import pytest
+from skfem import MeshHex
+
+from fem_tensile import linalg3
+from fem_tensile.discretization import discretize
+from fem_tensile.fbar import element_system
+from fem_tensile.finite_strain import log_derivative, point_update
+
+
+def test_jacobi_eigensolver_matches_lapack() -> None:
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        a = rng.standard_normal((3, 3))
+        a = a @ a.T + 0.1 * np.eye(3)
+        lam, vecs = linalg3.sym_eig(a)
+        np.testing.assert_allclose(np.sort(lam), np.linalg.eigvalsh(a), rtol=1e-13)
+        np.testing.assert_allclose(vecs @ np.diag(lam) @ vecs.T, a, atol=1e-13 * np.abs(a).max())
+
+
+def test_det_and_inverse() -> None:
+    a = np.array([[2.0, 0.3, -0.1], [0.2, 1.5, 0.4], [0.0, -0.3, 0.9]])
+    assert linalg3.det(a) == pytest.approx(np.linalg.det(a), rel=1e-14)
+    np.testing.assert_allclose(linalg3.inv(a), np.linalg.inv(a), rtol=1e-13)
+
+
+@pytest.mark.parametrize("lam", [(1.3, 0.8, 1.1), (1.2, 1.2, 0.7), (1.0, 1.0, 1.0)])
+def test_log_derivative_equals_finite_differences(lam) -> None:
+    # Repeated eigenvalues take the limit 1/lambda: the formula must stay exact there.
+    rng = np.random.default_rng(1)
+    q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
+    b = q @ np.diag(lam) @ q.T
+    L = log_derivative(np.array(lam), q)
+
+    def logm(m):
+        w, v = np.linalg.eigh(m)
+        return v @ np.diag(np.log(w)) @ v.T
+
+    h = 1e-6
+    for k in range(3):
+        for m in range(3):
+            d = np.zeros((3, 3))
+            d[k, m] = d[m, k] = h
+            fd = (logm(b + d) - logm(b - d)) / (2 * h)
+            exact = L[:, :, k, m] + L[:, :, m, k] if k != m else L[:, :, k, k]
+            np.testing.assert_allclose(exact, fd, atol=1e-8)
+
+
+def _plastic_history(p):
+    F0 = np.eye(3) + np.array([[0.15, 0.02, 0.0], [0.01, -0.06, 0.01], [0.0, 0.0, -0.07]])
+    _, _, cp, ee, ep, _ = point_update(p, F0, np.eye(3), np.zeros((3, 3)), 0.0, 0.5, 300.0,
+                                       False)
+    return cp, ee, ep
+
+
+@pytest.mark.parametrize("dt", [1e-3, 10.0])  # rate term active / asleep
+def test_first_piola_tangent_equals_central_differences(table7, dt) -> None:
+    p = table7.packed()
+    cp, ee, ep = _plastic_history(p)
+    F = np.eye(3) + np.array([[0.3, 0.05, 0.02], [0.03, -0.1, 0.02], [0.0, 0.01, -0.12]])
+    P, A, _, _, ep_new, _ = point_update(p, F, cp, ee, ep, dt, 300.0, True)
+    assert ep_new > ep  # the check runs on a plastic step
+    h = 1e-7
+    fd = np.zeros((3, 3, 3, 3))
+    for k in range(3):
+        for m in range(3):
+            d = np.zeros((3, 3))
+            d[k, m] = h
+            fd[:, :, k, m] = (point_update(p, F + d, cp, ee, ep, dt, 300.0, False)[0]
+                              - point_update(p, F - d, cp, ee, ep, dt, 300.0, False)[0]) / (2 * h)
+    np.testing.assert_allclose(A, fd, atol=1e-6 * np.abs(fd).max())
+
+
+def _state(nel, nq, T=296.0):
+    return (np.broadcast_to(np.eye(3), (nel, nq, 3, 3)).copy(), np.zeros((nel, nq, 3, 3)),
+            np.zeros((nel, nq)), np.full((nel, nq), T))
+
+
+def test_fbar_element_tangent_equals_finite_differences(table7) -> None:
+    p = table7.packed()
+    mesh = MeshHex.init_tensor(np.linspace(0, 2e-3, 3), [0, 1e-3], [0, 1e-3])
+    mesh = MeshHex(mesh.p + 1e-4 * np.sin(7e3 * mesh.p[[1, 2, 0]]), mesh.t)  # distorted
+    d = discretize(mesh)
+    u = 2e-4 * np.random.default_rng(1).standard_normal(d.n_dofs)
+    cp, ee, ep, T = _state(*d.w.shape)
+    r, K, *_ = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True)
+    Kg = d.assemble(K).toarray()
+    assert np.abs(Kg - Kg.T).max() <= 1e-12 * np.abs(Kg).max()  # variational F-bar: symmetric
+    h = 1e-9
+    fd = np.empty_like(Kg)
+    for k in range(d.n_dofs):
+        du = np.zeros(d.n_dofs)
+        du[k] = h
+        plus = element_system(p, d.dN, d.w, d.gather(u + du), cp, ee, ep, 0.01, T,
+                              False)[0]
+        minus = element_system(p, d.dN, d.w, d.gather(u - du), cp, ee, ep, 0.01, T,
+                               False)[0]
+        fd[:, k] = (d.assemble_vector(plus) - d.assemble_vector(minus)) / (2 * h)
+    np.testing.assert_allclose(Kg, fd, atol=1e-6 * np.abs(fd).max())
+
+
+def test_patch_of_distorted_elements_carries_a_homogeneous_stretch_exactly(table7) -> None:
+    # Patch test: a linear displacement field on a distorted mesh gives the uniform stress
+    # and zero residual at every interior node, elastic and plastic alike.
+    p = table7.packed()
+    mesh = MeshHex.init_tensor(*(np.linspace(0, 1e-3, 4),) * 3)
+    interior = np.flatnonzero(np.all((mesh.p > 1e-9) & (mesh.p < 1e-3 - 1e-9), axis=0))
+    x = mesh.p.copy()
+    x[:, interior] += 8e-5 * np.random.default_rng(2).uniform(-1, 1, (3, interior.size))
+    mesh = MeshHex(x, mesh.t)
+    d = discretize(mesh)
+    F = np.diag([1.4, 0.85, 0.86])
+    u = ((F - np.eye(3)) @ mesh.p).T.ravel()
+    cp, ee, ep, T = _state(*d.w.shape)
+    r, _, _, _, ep_new, tau, _ = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep,
+                                                1.0, T, False)
+    assert ep_new.min() > 0.2  # plastic everywhere
+    R = d.assemble_vector(r).reshape(-1, 3)
+    scale = np.abs(R).max()
+    assert np.abs(R[interior]).max() <= 1e-9 * scale
+    np.testing.assert_allclose(tau, np.broadcast_to(tau[0, 0], tau.shape), rtol=1e-10,
+                               atol=1e-6 * np.abs(tau).max())
