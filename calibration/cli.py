@@ -87,7 +87,8 @@ def cmd_synth(args: argparse.Namespace) -> None:
         conditions = tuple(type(c)(c.temperature_C, c.strain_rate_per_s, c.crosshead_mm_per_min,
                                    args.max_strain) for c in conditions)
     out = write_synthetic(Path(args.out), mat, conditions, args.thermal, args.noise, args.seed,
-                          n_points=args.points, record_temperature=args.record_temperature)
+                          n_points=args.points, record_temperature=args.record_temperature,
+                          model=args.model, mesh=args.mesh)
     print(f"wrote SYNTHETIC dataset {out} ({len(conditions)} curves)")
 
 
@@ -181,11 +182,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", default="table7")
     p.add_argument("--conditions", default="stage1",
                    help=f"a condition set ({', '.join(CONDITION_SETS)}) or a CSV file")
-    p.add_argument("--thermal", choices=THERMAL_MODES[:2], default="isothermal")
+    p.add_argument("--thermal", choices=THERMAL_MODES[:2], default="isothermal",
+                   help="thermal model of the synthetic test (FE: use adiabatic for the paper's)")
     p.add_argument("--noise", type=float, default=0.01, help="relative stress noise (0.01 = 1 %%)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--points", type=int, default=200)
     p.add_argument("--max-strain", type=float, default=None)
+    p.add_argument("--model", choices=("point", "fe"), default="point",
+                   help="material point (true curves) or FE dog-bone (engineering curves)")
+    p.add_argument("--mesh", choices=("coarse", "default", "fine"), default="default",
+                   help="FE mesh, with --model fe")
     p.add_argument("--record-temperature", action="store_true",
                    help="write the model temperature as the curves' temperature_C column")
     p.add_argument("--extension", action="append", metavar="NAME[:coef=value,...]")

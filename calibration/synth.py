@@ -88,6 +88,23 @@ def read_conditions(spec: str) -> tuple[Condition, ...]:
     return tuple(out)
 
 
+def _fe_curve(material: Material, cond: Condition, thermal: str, n_points: int, mesh: str,
+              record_temperature: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Engineering curve of the FE dog-bone model, resampled on n_points equal strains."""
+    from fem_tensile import TensileCondition, TensileOptions, run_tensile  # noqa: PLC0415
+
+    speed = cond.crosshead_mm_per_min or cond.strain_rate_per_s * 60.0 * 22.0
+    res = run_tensile(material, TensileCondition(cond.temperature_C, speed, cond.max_strain,
+                                                 thermal), TensileOptions(mesh=mesh))
+    if not res.completed:
+        raise InputError(f"FE model failed for {cond.curve_id}: {res.message}")
+    strain = np.linspace(0.0, res.strain_eng[-1], n_points + 1)
+    stress = np.interp(strain, res.strain_eng, res.stress_eng_Pa) / 1e6
+    history = (np.interp(strain, res.strain_eng, res.temperature_K) - KELVIN
+               if record_temperature else None)
+    return strain, stress, history
+
+
 def synthesize(
     material: Material,
     conditions: Sequence[Condition],
@@ -97,13 +114,30 @@ def synthesize(
     n_points: int = 200,
     steps_per_point: int = 5,
     record_temperature: bool = False,
+    model: str = "point",
+    mesh: str = "default",
 ) -> list[TensileCurve]:
-    """Material-point (measure = true) curves for each condition, with noise."""
+    """Curves for each condition, with noise: ``model="point"`` gives the material-point
+    model's true curves (measure = true), ``model="fe"`` the FE dog-bone's engineering curves
+    (measure = engineering)."""
     if not 0 <= noise < 0.5:
         raise InputError(f"--noise: expected a fraction in [0, 0.5), got {noise}")
+    if model not in ("point", "fe"):
+        raise InputError(f"--model: expected 'point' or 'fe', got {model!r}")
     rng = np.random.default_rng(seed)
     curves = []
     for cond in conditions:
+        if model == "fe":
+            strain, stress, history = _fe_curve(material, cond, thermal, n_points, mesh,
+                                                record_temperature)
+            stress = stress * (1.0 + noise * rng.standard_normal(stress.size))
+            curves.append(TensileCurve(
+                curve_id=cond.curve_id, temperature_C=cond.temperature_C,
+                strain_rate_per_s=cond.strain_rate_per_s,
+                crosshead_mm_per_min=cond.crosshead_mm_per_min, measure="engineering",
+                strain=strain, stress_MPa=stress, temperature_history_C=history,
+                file=f"curves/{cond.curve_id}.csv"))
+            continue
         path = strain_path(cond.max_strain, n_points * steps_per_point)
         res = uniaxial_curve(material, cond.temperature_C + KELVIN, cond.strain_rate_per_s,
                              path, thermal)
@@ -120,15 +154,19 @@ def synthesize(
     return curves
 
 
-def describe(material: Material, thermal: str, noise: float, seed: int) -> str:
+def describe(material: Material, thermal: str, noise: float, seed: int,
+             model: str = "point", mesh: str = "default") -> str:
     ext = ";".join(f"{k}({','.join(f'{c}={v:g}' for c, v in v.items())})"
                    for k, v in material.extensions.items()) or "none"
-    return (f"SYNTHETIC data made by 'ionoheal synth' (material-point model, data-format §2): "
-            f"params={material.name} extensions={ext} thermal={thermal} noise={noise:g} "
-            f"seed={seed}")
+    source = ("material-point model, data-format §2" if model == "point"
+              else f"FE half dog-bone model, mesh {mesh}")
+    return (f"SYNTHETIC data made by 'ionoheal synth' ({source}): params={material.name} "
+            f"extensions={ext} thermal={thermal} noise={noise:g} seed={seed}")
 
 
 def write_synthetic(out: Path, material: Material, conditions: Sequence[Condition],
                     thermal: str, noise: float, seed: int, **kwargs) -> Path:
     curves = synthesize(material, conditions, thermal, noise, seed, **kwargs)
-    return write_tensile_dataset(out, curves, describe(material, thermal, noise, seed))
+    label = describe(material, thermal, noise, seed, kwargs.get("model", "point"),
+                     kwargs.get("mesh", "default"))
+    return write_tensile_dataset(out, curves, label)

@@ -14,6 +14,7 @@ step); ``prescribed`` (a measured history, uniform over the specimen).
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -151,8 +152,10 @@ class LoadStepper:
                 return self._commit(u, state, cp, ee, ep, tau, T_step, R, dt, it - 1)
             K = disc.assemble(K_e)[free][:, free]
             try:
-                du = spla.spsolve(K.tocsc(), -R[free])
-            except RuntimeError:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("error", spla.MatrixRankWarning)
+                    du = spla.spsolve(K.tocsc(), -R[free])
+            except (RuntimeError, spla.MatrixRankWarning):  # singular: no strength left
                 return None
             if not np.all(np.isfinite(du)):
                 return None

@@ -1,0 +1,126 @@
+"""Tier 2b: the FE tensile model — homogeneous bar against the material point, small-strain
+stiffness, mesh convergence, 200 % strain on the dog-bone, adiabatic self-heating."""
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from fem_tensile import SolverOptions, TensileCondition, TensileOptions, run_tensile
+from material.elasticity import youngs_modulus
+from material.point import uniaxial_curve
+
+KELVIN = 273.15
+BAR = TensileOptions(specimen="bar")
+L_BAR = 22e-3
+
+
+def _point_on_fe_steps(mat, result, speed_mm_per_min, thermal):
+    """The material-point curve on the FE's own strain-time points: the homogeneous bar's
+    true strain rate v / L(t) decays at constant crosshead speed."""
+    strain = result.strain_true
+    time = L_BAR * (np.exp(strain) - 1) / (speed_mm_per_min * 1e-3 / 60)
+    return uniaxial_curve(mat, 296.15, 1.0, strain, thermal, time_s=time)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("thermal", "speed", "rtol"), [
+    # Isothermal: same law, same increments -> only solver tolerances remain.
+    ("isothermal", 10.0, 1e-6),
+    # Adiabatic: the FE lags T by one step (the point driver iterates it), ~0.1 %.
+    ("adiabatic", 500 * 60.0, 5e-3),
+])
+def test_prismatic_bar_reproduces_material_point_curve(table7, thermal, speed, rtol) -> None:
+    r = run_tensile(table7, TensileCondition(23.0, speed, np.e - 1.0, thermal), BAR)
+    assert r.completed, r.message
+    assert r.strain_true[-1] == pytest.approx(1.0, rel=1e-9)  # homogeneous: ln(L/L0)
+    ref = _point_on_fe_steps(table7, r, speed, thermal)
+    np.testing.assert_allclose(r.stress_true_Pa[1:], ref.stress_Pa[1:], rtol=rtol)
+    if thermal == "adiabatic":
+        assert r.temperature_K[-1] - 296.15 > 10.0  # the effect is there: > 10 K of heating
+        np.testing.assert_allclose(r.temperature_K, ref.temperature_K, atol=0.05)
+
+
+@pytest.mark.slow
+def test_prismatic_bar_with_small_steps_converges_to_the_fine_point_curve(table7) -> None:
+    # Independent of the step: FE with 0.25 % steps against a 4000-step point curve.
+    opts = TensileOptions(specimen="bar", solver=SolverOptions(first_step_strain=0.0025,
+                                                               max_step_strain=0.0025))
+    r = run_tensile(table7, TensileCondition(23.0, 500 * 60.0, 1.0, "adiabatic"), opts)
+    eps = np.linspace(0, np.log(2.0), 4001)
+    time = L_BAR * (np.exp(eps) - 1) / (500e-3)
+    ref = uniaxial_curve(table7, 296.15, 1.0, eps, "adiabatic", time_s=time)
+    stress = np.interp(r.strain_true[1:], ref.strain, ref.stress_Pa)
+    np.testing.assert_allclose(r.stress_true_Pa[1:], stress, rtol=5e-3)
+
+
+def test_small_strain_force_equals_EA_delta_over_L(table7) -> None:
+    strain = 0.002  # well below yield (A / E = 7.5 %)
+    opts = TensileOptions(specimen="bar", solver=SolverOptions(first_step_strain=strain))
+    r = run_tensile(table7, TensileCondition(23.0, 10.0, strain, "isothermal"), opts)
+    E = youngs_modulus(table7.packed(), 296.15)
+    force = r.stress_eng_Pa[-1] * 4.8e-3 * 2e-3
+    assert force == pytest.approx(E * 4.8e-3 * 2e-3 * strain, rel=1e-2)
+    # the 1 % allows the finite-strain terms: Hencky gives E ln(1 + e) / (1 + e) ~ E e (1 - 1.5 e)
+    assert force == pytest.approx(E * 9.6e-6 * np.log1p(strain) / (1 + strain), rel=1e-6)
+
+
+@pytest.fixture(scope="module")
+def dogbone_runs(table7):
+    """The expensive dog-bone runs, shared by the tests below."""
+    runs = {}
+    for key, speed, mesh in (("default_10", 10.0, "default"), ("fine_10", 10.0, "fine"),
+                             ("default_500s", 500 * 60.0, "default")):
+        runs[key] = run_tensile(table7, TensileCondition(23.0, speed, 2.0, "adiabatic"),
+                                TensileOptions(mesh=mesh))
+    return runs
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("key", ["default_10", "default_500s"])
+def test_dogbone_reaches_200_percent_strain(dogbone_runs, key) -> None:
+    r = dogbone_runs[key]
+    assert r.completed, r.message
+    assert r.strain_eng[-1] == pytest.approx(2.0)
+    # cold drawing: a load drop after the yield peak, then the neck hardens again
+    peak = np.argmax(r.stress_eng_Pa[r.strain_eng < 0.5])
+    assert r.stress_eng_Pa[peak:][r.strain_eng[peak:] < 0.5].min() < r.stress_eng_Pa[peak]
+
+
+@pytest.mark.slow
+def test_mesh_convergence_of_engineering_stress_at_150_percent(dogbone_runs) -> None:
+    coarse, fine = dogbone_runs["default_10"], dogbone_runs["fine_10"]
+    s_default = np.interp(1.5, coarse.strain_eng, coarse.stress_eng_Pa)
+    s_fine = np.interp(1.5, fine.strain_eng, fine.stress_eng_Pa)
+    assert abs(s_default / s_fine - 1) < 0.02
+
+
+def _adiabatic_estimate_K(mat, T0, eps_p, rate):
+    """Homogeneous bar, adiabatic: rho cp dT = beta R h(eps_p) g(T) d eps_p with the JC
+    hardening h, rate factor R at the nominal rate and thermal factor g, separable:
+    int_T0^T dT'/g(T') = beta R / (rho cp) (A eps + B eps^(n+1) / (n+1))."""
+    jc = mat.johnson_cook
+    R = 1 + jc.C * np.log(rate / jc.eps0_per_s)
+    work = R * (jc.A_Pa * eps_p + jc.B_Pa * eps_p ** (jc.n + 1) / (jc.n + 1))
+    k = 0.9 / (950 * 2300)
+
+    def g(T):
+        theta = np.clip((T - jc.theta_trans_K) / (jc.theta_melt_K - jc.theta_trans_K), 0, 1)
+        return 1 - theta**jc.m
+
+    lo, hi = T0, jc.theta_melt_K - 1e-6  # g(theta_melt) = 0: the integral diverges there
+    for _ in range(60):  # bisection on the separable integral
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if quad(lambda t: 1 / g(t), T0, mid)[0] < k * work else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+@pytest.mark.slow
+def test_gauge_temperature_at_500_mm_per_s_matches_adiabatic_estimate(dogbone_runs,
+                                                                      table7) -> None:
+    r = dogbone_runs["default_500s"]
+    eps_p = r.plastic_strain_gauge[-1]
+    estimate = _adiabatic_estimate_K(table7, 296.15, eps_p, 500 / 22)
+    rise_fe = r.temperature_K[-1] - 296.15
+    assert rise_fe == pytest.approx(estimate - 296.15, rel=0.10)
+    # the paper measured 32 °C at this rate (§3.2), with heat loss to the air: same order
+    assert 28.0 < r.temperature_K[-1] - KELVIN < 60.0
