@@ -62,9 +62,23 @@ def _centre_faces(mesh: MeshHex) -> np.ndarray:
     return np.array(out)
 
 
-def dogbone(level: str = "default", thickness_mm: float = 2.0) -> Specimen:
+def dogbone(level: str = "default", thickness_mm: float = 2.0,
+            imperfection: float = 2e-3) -> Specimen:
+    """The half dog-bone with a smooth width imperfection in the gauge.
+
+    A perfect specimen reaches its load maximum as a bifurcation: Newton must pick the necked
+    branch by itself and needs steps 100x smaller there. A width reduction of `imperfection`
+    (0.2 % by default) at x = 0, fading as cos^2 to zero at the gauge ends, triggers the neck
+    at the centre (where it is measured) and changes the initial section by only that much.
+    """
     mesh = load_mesh(level, thickness_mm)
     geom = DogboneGeometry(thickness=thickness_mm)
+    half_gauge = 0.5 * geom.narrow_length * MM
+    x = mesh.p[0]
+    shape = np.where(np.abs(x) < half_gauge, np.cos(0.5 * np.pi * x / half_gauge) ** 2, 0.0)
+    p = mesh.p.copy()
+    p[1] *= 1.0 - imperfection * shape
+    mesh = MeshHex(p, mesh.t, _boundaries=mesh.boundaries, _subdomains=mesh.subdomains)
     b = mesh.boundaries
     clamped = np.unique(mesh.facets[:, b["clamped"]])
     pulled = np.unique(mesh.facets[:, b["pulled"]])
