@@ -128,6 +128,37 @@ def cmd_tensile(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_stage1(data: str, out: Path, base: str) -> str:
+    """Stage 1 on DATA into out/: parameters.toml, table3.md, stage1.json, stage1_fits.png."""
+    import json  # noqa: PLC0415
+
+    from calibration.stage1 import fit_stage1, model_stress_Pa  # noqa: PLC0415
+    from calibration.tables import table3_markdown  # noqa: PLC0415
+
+    dataset = read_tensile_dataset(data)
+    result = fit_stage1(dataset, params.load(base))
+    out.mkdir(parents=True, exist_ok=True)
+    params.save(result.material, out / "parameters.toml")
+    table = table3_markdown(result.values)
+    atomic_write_text(out / "table3.md", f"# Table 3 analog (stage 1) from {data}\n\n{table}")
+    atomic_write_text(out / "stage1.json", json.dumps(
+        {"dataset": str(data), "values": result.values, "std_errors": result.std_errors,
+         "rmse_MPa": result.rmse_MPa, "curves": result.curves}, indent=2) + "\n")
+    by_id = {c.curve_id: c for c in dataset.curves}
+    panels = [(f"{name}: {cid}", by_id[cid], model_stress_Pa(result.material, by_id[cid]) / 1e6)
+              for name, ids in result.curves.items() for cid in ids]
+    figures.data_vs_model(panels, out / "stage1_fits.png", "true strain [-]",
+                          "true stress [MPa]")
+    return table
+
+
+def cmd_calibrate(args: argparse.Namespace) -> None:
+    out = Path(args.out)
+    table = run_stage1(args.data, out, args.params)
+    print(table)
+    print(f"wrote {out}/parameters.toml, table3.md, stage1.json, stage1_fits.png")
+
+
 def cmd_demo(args: argparse.Namespace) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -151,6 +182,14 @@ def cmd_demo(args: argparse.Namespace) -> None:
         print(f"{label:28s} {at[0]:11.3f} MPa {at[1]:8.3f} {at[2]:8.3f} "
               f"{c.temperature_K[-1] - KELVIN:6.2f}C")
     print(f"\nwrote {out}/point_*.csv and {out}/point_curves.png")
+    # Stage 1 on SYNTHETIC material-point data from Table 3 (1 % noise): the recovery check a
+    # user can see. The FE-generated reference dataset of the calibration issue is not yet here.
+    data = write_synthetic(out / "synthetic_table3", params.load("table3"),
+                           read_conditions("stage1"), "isothermal", 0.01, 0, n_points=1000,
+                           steps_per_point=1)
+    print(f"\n# Stage 1 (paper §2.4, Eq. 3) on {data} (SYNTHETIC, from Table 3, 1 % noise)\n")
+    print(run_stage1(str(data), out / "stage1", "table3"))
+    print(f"wrote {out}/stage1/ (parameters.toml, table3.md, stage1.json, stage1_fits.png)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -212,6 +251,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_tensile)
+
+    p = sub.add_parser("calibrate", help="calibrate Johnson–Cook on a tensile dataset")
+    p.add_argument("data", help="tensile data directory (data-format §1)")
+    p.add_argument("--out", required=True)
+    p.add_argument("--stage", choices=("1",), default="1",
+                   help="1: the paper's material-point fit (Table 3 analog)")
+    p.add_argument("--params", default="table3",
+                   help="set giving the values stage 1 does not fit (E(T), theta_melt, ...)")
+    p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("demo", help="the main job on the bundled data")
     p.add_argument("--out", default="out/demo")

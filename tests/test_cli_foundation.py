@@ -10,6 +10,7 @@ import pytest
 from calibration.synth import crosshead as condition
 from calibration.synth import synthesize, write_synthetic
 from calibration.tensile_data import read_tensile_dataset
+from material import params
 from material.point import strain_path, uniaxial_curve
 
 
@@ -112,3 +113,26 @@ def test_check_reports_a_bad_dataset_with_file_and_line(tmp_path) -> None:
     out = run_cli("check", str(data), check=False)
     assert out.returncode == 2
     assert "manifest.csv:2: column 'temperature_C'" in out.stderr and "kelvin" in out.stderr
+
+
+def test_calibrate_stage1_recovers_table3_from_synthetic_point_data(tmp_path) -> None:
+    data = tmp_path / "syn"
+    run_cli("synth", "--params", "table3", "--conditions", "stage1", "--noise", "0",
+            "--out", str(data))
+    out = tmp_path / "cal"
+    printed = run_cli("calibrate", str(data), "--stage", "1", "--out", str(out)).stdout
+    assert "| A [MPa] | 16.5237 | 16.5237 | +0.00 |" in printed
+    fitted = params.load(out / "parameters.toml").johnson_cook
+    assert fitted.n == pytest.approx(2.9348, rel=1e-5)  # noise-free: the fit is exact
+    assert (out / "table3.md").read_text().startswith("# Table 3 analog")
+    assert (out / "stage1_fits.png").stat().st_size > 10_000
+
+
+def test_calibrate_names_the_missing_test_condition(tmp_path) -> None:
+    conditions = tmp_path / "conditions.csv"
+    conditions.write_text("temperature_C,crosshead_mm_per_min\n23,10\n23,30000\n")  # no 60 °C
+    data = tmp_path / "syn"
+    run_cli("synth", "--conditions", str(conditions), "--out", str(data), "--points", "20")
+    out = run_cli("calibrate", str(data), "--out", str(tmp_path / "c"), check=False)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert "60" in out.stderr and "T23C_10mmpmin" in out.stderr  # names the test, lists ours
