@@ -159,6 +159,58 @@ def cmd_calibrate(args: argparse.Namespace) -> None:
     print(f"wrote {out}/parameters.toml, table3.md, stage1.json, stage1_fits.png")
 
 
+def _write_run(result: dict, out: Path) -> None:
+    keys = ("v_in_km_s", "v_out_km_s", "perforated", "hole_diameter_entry_mm",
+            "hole_diameter_exit_mm", "exit_melt_zone_diameter_mm", "max_temperature_K",
+            "final_length_mm", "foot_diameter_mm")
+    for key in keys:
+        if key in result:
+            print(f"{key:28s} {result[key]}")
+    if "energy" in result:
+        print(f"{'energy balance error [%]':28s} {result['energy'].get('balance_error_percent')}")
+    print(f"wrote {out}/result.json and history.csv")
+
+
+def cmd_impact(args: argparse.Namespace) -> int:
+    import sph_impact  # noqa: PLC0415 - Numba kernels load only when needed
+    from calibration.impact_data import PAPER_IMPACT_TESTS, read_impact_tests  # noqa: PLC0415
+
+    if (args.test is None) == (args.case is None):
+        raise InputError("impact: expected exactly one of --test N or --case FILE")
+    if args.case is not None:
+        case = sph_impact.load_case(args.case)
+    else:
+        tests = {t.test: t for t in read_impact_tests(args.tests_file or PAPER_IMPACT_TESTS)}
+        if args.test not in tests:
+            raise InputError(f"--test {args.test}: expected one of {sorted(tests)}")
+        t = tests[args.test]
+        case = sph_impact.paper_test_case(t.velocity_km_s, t.thickness_mm,
+                                          t.projectile_diameter_mm, name=f"test{t.test}")
+    case = case.with_overrides(spacing_mm=args.spacing_mm, end_us=args.end_us)
+    out = Path(args.out)
+    try:
+        result = sph_impact.run_case(case, out, progress=not args.quiet, resume=args.resume)
+    except sph_impact.SimulationFaultError as exc:
+        print(f"ionoheal: error: {exc} (checkpoint kept in {out})", file=sys.stderr)
+        return 1
+    _write_run(result, out)
+    return 0
+
+
+def cmd_taylor(args: argparse.Namespace) -> int:
+    import sph_impact  # noqa: PLC0415
+
+    case = sph_impact.taylor_case(args.velocity_m_s, args.spacing_mm)
+    out = Path(args.out)
+    try:
+        result = sph_impact.run_case(case, out, progress=not args.quiet)
+    except sph_impact.SimulationFaultError as exc:
+        print(f"ionoheal: error: {exc} (checkpoint kept in {out})", file=sys.stderr)
+        return 1
+    _write_run(result, out)
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -260,6 +312,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", default="table3",
                    help="set giving the values stage 1 does not fit (E(T), theta_melt, ...)")
     p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("impact", help="SPH simulation of an impact test (paper §2.5)")
+    p.add_argument("--test", type=int, default=None, help="test number of Table 1")
+    p.add_argument("--case", default=None, help="TOML case file")
+    p.add_argument("--tests-file", default=None,
+                   help="impact test table (default: data/paper/impact_tests.csv)")
+    p.add_argument("--spacing-mm", type=float, default=None, help="particle spacing")
+    p.add_argument("--end-us", type=float, default=None, help="simulated time, microseconds")
+    p.add_argument("--resume", action="store_true", help="continue from DIR's checkpoint")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_impact)
+
+    p = sub.add_parser("taylor", help="SPH copper Taylor bar on a rigid wall (validation)")
+    p.add_argument("--velocity-m-s", type=float, required=True)
+    p.add_argument("--spacing-mm", type=float, default=None)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--out", required=True)
+    p.set_defaults(func=cmd_taylor)
 
     p = sub.add_parser("demo", help="the main job on the bundled data")
     p.add_argument("--out", default="out/demo")

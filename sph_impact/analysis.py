@@ -1,0 +1,144 @@
+"""What a run measured: projectile velocities, perforation, hole and melt-zone diameters for
+impacts (see :mod:`output` for the hole measurement), final length and foot diameter for the
+Taylor bar, and the energy accounts."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from material import layout
+from sph_impact import output
+from sph_impact.case import ImpactCase
+from sph_impact.state import State, sphere_velocity_at_step, velocity_at_step
+
+
+def _target(case: ImpactCase) -> int:
+    """Index of the plate: the first box body."""
+    return next(k for k, b in enumerate(case.bodies) if b.kind == "box")
+
+
+def _projectile(case: ImpactCase) -> int | None:
+    for k, b in enumerate(case.bodies):
+        if b.kind in ("rigid_sphere", "sphere"):
+            return k
+    return None
+
+
+def _shot_direction(case: ImpactCase) -> np.ndarray:
+    k = _projectile(case)
+    v = np.asarray(case.bodies[k].velocity_m_s)
+    return v / np.linalg.norm(v)
+
+
+def projectile_velocity(state: State, case: ImpactCase) -> float:
+    """Velocity of the projectile along the shot direction [m/s] (mass-weighted if deformable)."""
+    k = _projectile(case)
+    if k is None:
+        return 0.0
+    d = _shot_direction(case)
+    if case.bodies[k].kind == "rigid_sphere":
+        return float(sphere_velocity_at_step(state) @ d)
+    sel = state.body == k
+    v = velocity_at_step(state)[sel]
+    return float(np.sum(state.m[sel, None] * v, axis=0) @ d / np.sum(state.m[sel]))
+
+
+def projectile_position(state: State, case: ImpactCase) -> np.ndarray:
+    k = _projectile(case)
+    if case.bodies[k].kind == "rigid_sphere":
+        return state.sphere.center
+    sel = state.body == k
+    return np.sum(state.m[sel, None] * state.x[sel], axis=0) / np.sum(state.m[sel])
+
+
+def _layer_xy(state: State, initial: State, case: ImpactCase, layer: str) -> np.ndarray:
+    """Current (x, y) of the plate particles of a Lagrangian layer that are not debris."""
+    k = _target(case)
+    plate = case.bodies[k]
+    z_top = plate.center_m[2] + 0.5 * plate.size_m[2]
+    t = plate.size_m[2]
+    z0 = np.empty(initial.n)
+    z0[initial.pid] = initial.x[:, 2]
+    z0 = z0[state.pid]
+    sel = state.body == k
+    dx = state.dx
+    if layer == "entry":
+        sel &= z0 > z_top - 2.0 * dx
+    elif layer == "exit":
+        sel &= z0 < z_top - t + 2.0 * dx
+    sel &= np.abs(state.x[:, 2] - z0) < t  # debris has moved more than a plate thickness
+    return state.x[sel, :2], sel
+
+
+def through_hole_area(state: State, initial: State, case: ImpactCase,
+                      axis_xy: tuple[float, float], layer: str = "all") -> float:
+    xy, _ = _layer_xy(state, initial, case, layer)
+    reach = 3.0 * case.bodies[_projectile(case)].diameter_m
+    return output.open_area(xy, axis_xy, state.dx, reach)[0]
+
+
+def melt_zone_diameter(state: State, initial: State, case: ImpactCase,
+                       axis_xy: tuple[float, float]) -> float:
+    """Equivalent diameter of the exit face's open hole plus its melted particles (T at or
+    above the Johnson–Cook melting temperature), as one region around the axis."""
+    xy, sel = _layer_xy(state, initial, case, "exit")
+    reach = 3.0 * case.bodies[_projectile(case)].diameter_m
+    area_hole, covered = output.open_area(xy, axis_xy, state.dx, reach)
+    p = state.materials[state.mat[sel]]
+    molten = state.T[sel] >= p[:, layout.THETA_MELT]
+    if not molten.any():
+        return output.equivalent_diameter(area_hole)
+    area_melt, covered_melt = output.open_area(xy[molten], axis_xy, state.dx, reach)
+    cell = output.GRID * state.dx
+    n_cells = np.sum(covered_melt & covered)  # molten and part of the face
+    return output.equivalent_diameter(area_hole + n_cells * cell * cell)
+
+
+def result(case: ImpactCase, state: State, initial: State, meta: dict,
+           axis_xy: tuple[float, float]) -> dict:
+    from sph_impact.run import _total, energies
+
+    en = energies(state)
+    balance = 100.0 * (_total(en) - meta["e0"] - en["boundary_work_J"]) / meta["e0"]
+    out = {"case": case.name, "particles": state.n, "steps": state.step,
+           "end_time_us": state.t * 1e6, "spacing_mm": state.dx * 1e3,
+           "energy": {**en, "initial_total_J": meta["e0"], "balance_error_percent": balance},
+           "max_temperature_K": float(state.T.max()) if state.n else None}
+    if case.analysis == "impact" and _projectile(case) is not None:
+        k = _target(case)
+        plate = case.bodies[k]
+        d = _shot_direction(case)
+        v_in = float(np.linalg.norm(case.bodies[_projectile(case)].velocity_m_s))
+        v_out = projectile_velocity(state, case)
+        z_exit = plate.center_m[2] - 0.5 * plate.size_m[2]
+        radius = 0.5 * case.bodies[_projectile(case)].diameter_m
+        beyond = float((projectile_position(state, case)[2] - z_exit) * d[2])
+        hole = through_hole_area(state, initial, case, axis_xy)
+        out.update({
+            "v_in_km_s": v_in * 1e-3, "v_out_km_s": v_out * 1e-3,
+            # through = the whole projectile beyond the exit face and still moving on; whether
+            # the hole stays open is the separate measure below (0 = closed behind it)
+            "perforated": bool(beyond > radius and v_out > 0.0),
+            "hole_diameter_mm": output.equivalent_diameter(hole) * 1e3,
+            "hole_diameter_entry_mm": output.equivalent_diameter(
+                through_hole_area(state, initial, case, axis_xy, "entry")) * 1e3,
+            "hole_diameter_exit_mm": output.equivalent_diameter(
+                through_hole_area(state, initial, case, axis_xy, "exit")) * 1e3,
+            "exit_melt_zone_diameter_mm": melt_zone_diameter(state, initial, case,
+                                                             axis_xy) * 1e3,
+            "max_temperature_K": float(state.T[state.body == k].max()),
+            "projectile_beyond_exit_face_mm": beyond * 1e3,
+        })
+    if case.analysis == "taylor":
+        wall = state.walls[0]
+        height = (state.x - wall[:3]) @ wall[3:]
+        r = np.sqrt(np.sum((state.x[:, :2] - np.asarray(axis_xy)) ** 2, axis=1))
+        foot = height < 1.0 * state.dx
+        h0 = (initial.x - wall[:3]) @ wall[3:]
+        out.update({
+            "initial_length_mm": (float(h0.max()) + 0.5 * state.dx) * 1e3,
+            "final_length_mm": (float(height.max()) + 0.5 * state.dx) * 1e3,
+            "foot_diameter_mm": 2.0 * (float(r[foot].max()) + 0.5 * state.dx) * 1e3,
+            "bar_velocity_m_s": float(np.mean(velocity_at_step(state)[:, 2])),
+        })
+    return out

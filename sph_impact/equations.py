@@ -1,0 +1,233 @@
+"""The two particle sweeps of a step: rates from the velocity field, forces from the stress.
+
+With grad_i W_ij = dW/dr (x_i - x_j)/r and V_j = m_j / rho_j:
+
+sweep 1, at x^{n+1/2} with v^{n+1/2} (corrected gradient, Randles & Libersky 1996; Bonet &
+Lok 1999, here with mass weights so one sum serves continuity, energy and gradient):
+    G_i   = sum_j m_j (v_j - v_i) (x) grad_i W_ij           (continuity: drho_i/dt = -tr G_i)
+    B_i   = sum_j m_j (x_j - x_i) (x) grad_i W_ij           (= rho_i I for a full, even support)
+    L_i   = G_i B_i^-1                                      (exact for any linear velocity)
+    q_i   = 1/2 sum_j m_j Pi_ij v_ij . grad_i W_ij           (viscous heating per mass)
+    a_s,i = sum_j m_j f_ij^n (v_j - v_i) . R_i grad_i W_ij    (work of the artificial stress)
+  The energy equation de_i/dt = sigma_i : G_i / rho_i^2 + q_i + a_s,i is the exact partner of
+  the momentum equation below (their sum conserves energy pair by pair); L_i only drives the
+  constitutive update, where first-order accuracy at free surfaces matters more.
+
+sweep 2, at x^{n+1} with sigma^{n+1}:
+    dv_i/dt = sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 + f_ij^n (R_i + R_j) - Pi_ij I)
+              . grad_i W_ij
+  antisymmetric in i, j, so momentum is conserved to round-off.
+Each particle gathers over its own list and writes only its own entries (no atomics).
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from sph_impact import numerics as nm
+from sph_impact.kernels import SUPPORT, shape, sigma
+from sph_impact.neighbours import wrap
+from sph_impact.viscosity import monaghan_pi
+
+# B is inverted when its determinant is at least this fraction of (tr B / 3)^3 (1 for an even
+# support; a corner of a block has ~0.9, a particle with neighbours on a sheet or line ~0)
+_B_SHAPE_MIN = 0.05
+
+
+@njit(cache=True)
+def _times_inverse(Q, B, rho):
+    """Q B^-1 by cofactors (no LAPACK call per particle); Q / rho, the uncorrected gradient,
+    when B is nearly singular (a particle with a few neighbours on a sheet or a line)."""
+    c00 = B[1, 1] * B[2, 2] - B[1, 2] * B[2, 1]
+    c01 = B[1, 2] * B[2, 0] - B[1, 0] * B[2, 2]
+    c02 = B[1, 0] * B[2, 1] - B[1, 1] * B[2, 0]
+    det = B[0, 0] * c00 + B[0, 1] * c01 + B[0, 2] * c02
+    tr = (B[0, 0] + B[1, 1] + B[2, 2]) / 3.0
+    if not (tr > 0.01 * rho and det > _B_SHAPE_MIN * tr * tr * tr):
+        return Q / rho
+    inv = np.empty((3, 3))
+    inv[0, 0] = c00 / det
+    inv[1, 0] = c01 / det
+    inv[2, 0] = c02 / det
+    inv[0, 1] = (B[0, 2] * B[2, 1] - B[0, 1] * B[2, 2]) / det
+    inv[1, 1] = (B[0, 0] * B[2, 2] - B[0, 2] * B[2, 0]) / det
+    inv[2, 1] = (B[0, 1] * B[2, 0] - B[0, 0] * B[2, 1]) / det
+    inv[0, 2] = (B[0, 1] * B[1, 2] - B[0, 2] * B[1, 1]) / det
+    inv[1, 2] = (B[0, 2] * B[1, 0] - B[0, 0] * B[1, 2]) / det
+    inv[2, 2] = (B[0, 0] * B[1, 1] - B[0, 1] * B[1, 0]) / det
+    return matmul3(Q, inv)
+
+
+@njit(cache=True)
+def matmul3(A, B):
+    """3x3 product without a BLAS call (which costs more than the arithmetic here)."""
+    C = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+    return C
+
+
+@njit(cache=True)
+def _art_power(ratio, n):
+    """(W / W(dx))^n for the integer exponent n: repeated products, no pow() per pair."""
+    out = 1.0
+    for _ in range(n):
+        out *= ratio
+    return out
+
+
+@njit(cache=True)
+def _art_power(ratio, n):
+    """(W / W(dx))^n for the integer exponent n: repeated products, no pow() per pair."""
+    out = 1.0
+    for _ in range(n):
+        out *= ratio
+    return out
+
+
+@njit(cache=True, parallel=True)
+def rates(offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, L, G, heat, work_as,
+          mu_max):
+    """Sweep 1: fills L, G, heat, work_as and mu_max (the largest |mu_ij|, for the time step)."""
+    n = x.shape[0]
+    alpha, beta, eta = num[nm.ALPHA], num[nm.BETA], num[nm.ETA]
+    as_n, w_dx = int(num[nm.AS_N]), num[nm.W_DX]
+    norm = sigma(h, kernel)
+    inv_h = 1.0 / h
+    gnorm = norm * inv_h  # dW/dr = gnorm f'(q)
+    art = w_dx > 0.0
+    inv_wdx = 1.0 / w_dx if art else 0.0
+    r2s = (SUPPORT * h) ** 2
+    for i in prange(n):
+        b00 = b01 = b02 = b10 = b11 = b12 = b20 = b21 = b22 = 0.0
+        g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0
+        q = 0.0
+        was = 0.0
+        mumax = 0.0
+        xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
+        vi0, vi1, vi2 = v[i, 0], v[i, 1], v[i, 2]
+        rhoi, ci, avi = rho[i], cs[i], av[i]
+        r00, r01, r02 = R[i, 0, 0], R[i, 0, 1], R[i, 0, 2]
+        r11, r12, r22 = R[i, 1, 1], R[i, 1, 2], R[i, 2, 2]
+        for k in range(offsets[i], offsets[i + 1]):
+            j = nbr[k]
+            d0 = wrap(x[j, 0] - xi0, period[0])
+            d1 = wrap(x[j, 1] - xi1, period[1])
+            d2 = wrap(x[j, 2] - xi2, period[2])
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 >= r2s:
+                continue
+            r = np.sqrt(r2)
+            f, df = shape(r * inv_h, kernel)
+            mj = m[j]
+            fac = -gnorm * df / r  # grad_i W = fac * (x_j - x_i)
+            g0, g1, g2 = fac * d0, fac * d1, fac * d2
+            mg0, mg1, mg2 = mj * g0, mj * g1, mj * g2
+            u0, u1, u2 = v[j, 0] - vi0, v[j, 1] - vi1, v[j, 2] - vi2
+            b00 += d0 * mg0
+            b01 += d0 * mg1
+            b02 += d0 * mg2
+            b10 += d1 * mg0
+            b11 += d1 * mg1
+            b12 += d1 * mg2
+            b20 += d2 * mg0
+            b21 += d2 * mg1
+            b22 += d2 * mg2
+            g00 += u0 * mg0
+            g01 += u0 * mg1
+            g02 += u0 * mg2
+            g10 += u1 * mg0
+            g11 += u1 * mg1
+            g12 += u1 * mg2
+            g20 += u2 * mg0
+            g21 += u2 * mg1
+            g22 += u2 * mg2
+            vdotx = u0 * d0 + u1 * d1 + u2 * d2  # = v_ij . x_ij
+            pi, mu = monaghan_pi(vdotx, r2, h, 0.5 * (ci + cs[j]), 0.5 * (rhoi + rho[j]),
+                                 alpha, beta, eta)
+            pi *= 0.5 * (avi + av[j])
+            q -= 0.5 * pi * (u0 * mg0 + u1 * mg1 + u2 * mg2)
+            mumax = max(mumax, -mu)
+            if art:
+                fn = _art_power(norm * f * inv_wdx, as_n)
+                rg0 = r00 * mg0 + r01 * mg1 + r02 * mg2
+                rg1 = r01 * mg0 + r11 * mg1 + r12 * mg2
+                rg2 = r02 * mg0 + r12 * mg1 + r22 * mg2
+                was += fn * (u0 * rg0 + u1 * rg1 + u2 * rg2)
+        B = np.array([[b00, b01, b02], [b10, b11, b12], [b20, b21, b22]])
+        Gi = np.array([[g00, g01, g02], [g10, g11, g12], [g20, g21, g22]])
+        L[i] = _times_inverse(Gi, B, rhoi)
+        G[i] = Gi
+        heat[i] = q
+        work_as[i] = was
+        mu_max[i] = mumax
+
+
+@njit(cache=True, parallel=True)
+def forces(offsets, nbr, x, v, m, rho, cs, s, p, R, av, h, kernel, num, period, A, a):
+    """Sweep 2: acceleration from stress, artificial stress and viscosity into a.
+
+    A (n, 6) is scratch for sigma / rho^2 (xx, yy, zz, xy, xz, yz), filled first so that the
+    pair loop does no division per neighbour."""
+    n = x.shape[0]
+    alpha, beta, eta = num[nm.ALPHA], num[nm.BETA], num[nm.ETA]
+    as_n, w_dx = int(num[nm.AS_N]), num[nm.W_DX]
+    norm = sigma(h, kernel)
+    inv_h = 1.0 / h
+    gnorm = norm * inv_h
+    art = w_dx > 0.0
+    inv_wdx = 1.0 / w_dx if art else 0.0
+    r2s = (SUPPORT * h) ** 2
+    for i in prange(n):
+        irho2 = 1.0 / (rho[i] * rho[i])
+        A[i, 0] = (s[i, 0, 0] - p[i]) * irho2
+        A[i, 1] = (s[i, 1, 1] - p[i]) * irho2
+        A[i, 2] = (s[i, 2, 2] - p[i]) * irho2
+        A[i, 3] = s[i, 0, 1] * irho2
+        A[i, 4] = s[i, 0, 2] * irho2
+        A[i, 5] = s[i, 1, 2] * irho2
+    for i in prange(n):
+        a00, a11, a22 = A[i, 0], A[i, 1], A[i, 2]
+        a01, a02, a12 = A[i, 3], A[i, 4], A[i, 5]
+        r00, r01, r02 = R[i, 0, 0], R[i, 0, 1], R[i, 0, 2]
+        r11, r12, r22 = R[i, 1, 1], R[i, 1, 2], R[i, 2, 2]
+        xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
+        vi0, vi1, vi2 = v[i, 0], v[i, 1], v[i, 2]
+        rhoi, ci, avi = rho[i], cs[i], av[i]
+        f0 = f1 = f2 = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = nbr[k]
+            d0 = wrap(x[j, 0] - xi0, period[0])
+            d1 = wrap(x[j, 1] - xi1, period[1])
+            d2 = wrap(x[j, 2] - xi2, period[2])
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 >= r2s:
+                continue
+            r = np.sqrt(r2)
+            f, df = shape(r * inv_h, kernel)
+            mj = m[j]
+            fac = -gnorm * df / r * mj
+            g0, g1, g2 = fac * d0, fac * d1, fac * d2  # m_j grad_i W
+            vdotx = (v[j, 0] - vi0) * d0 + (v[j, 1] - vi1) * d1 + (v[j, 2] - vi2) * d2
+            pi = monaghan_pi(vdotx, r2, h, 0.5 * (ci + cs[j]), 0.5 * (rhoi + rho[j]), alpha,
+                             beta, eta)[0] * 0.5 * (avi + av[j])
+            t00 = a00 + A[j, 0] - pi
+            t11 = a11 + A[j, 1] - pi
+            t22 = a22 + A[j, 2] - pi
+            t01 = a01 + A[j, 3]
+            t02 = a02 + A[j, 4]
+            t12 = a12 + A[j, 5]
+            if art:
+                fn = _art_power(norm * f * inv_wdx, as_n)
+                t00 += fn * (r00 + R[j, 0, 0])
+                t11 += fn * (r11 + R[j, 1, 1])
+                t22 += fn * (r22 + R[j, 2, 2])
+                t01 += fn * (r01 + R[j, 0, 1])
+                t02 += fn * (r02 + R[j, 0, 2])
+                t12 += fn * (r12 + R[j, 1, 2])
+            f0 += t00 * g0 + t01 * g1 + t02 * g2
+            f1 += t01 * g0 + t11 * g1 + t12 * g2
+            f2 += t02 * g0 + t12 * g1 + t22 * g2
+        a[i, 0] = f0
+        a[i, 1] = f1
+        a[i, 2] = f2

@@ -1,0 +1,195 @@
+"""Cell-list neighbour search with particles sorted by cell, O(N).
+
+The particles' bounding box is cut into cubic cells half a list radius wide; particles are
+counting-sorted by cell (so neighbours are near in memory) and each particle gathers the
+particles of the 5^3 surrounding cells into a compressed list (``offsets``, ``nbr``). The list
+radius carries a Verlet skin: it is rebuilt only when some particle has moved more than half
+the skin since the last build, so a list stays exact for every pair inside the kernel support.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from sph_impact.kernels import SUPPORT
+from sph_impact.state import State
+
+SKIN = 0.15  # skin as a fraction of the kernel support: rebuild every few steps, not each
+REACH = 2  # cells per list radius
+
+
+@njit(cache=True)
+def wrap(d, period):
+    """Minimum-image component of a separation along an axis of period `period` (0: none).
+    Positions are kept inside the periodic box, so |d| < period and one shift suffices."""
+    if period > 0.0:
+        if d > 0.5 * period:
+            return d - period
+        if d < -0.5 * period:
+            return d + period
+    return d
+
+
+@njit(cache=True)
+def _scan(i, xs, ks, dims, start, r2max, reach, period, out, at):
+    """Count the neighbours of i in the (2 reach + 1)^3 cells around its own; also store them
+    at out[at:] when out is not empty. Periodic axes wrap around."""
+    k = ks[i]
+    c = (k % dims[0], (k // dims[0]) % dims[1], k // (dims[0] * dims[1]))
+    store = out.shape[0] > 0
+    found = 0
+    lo = np.empty(3, np.int64)
+    hi = np.empty(3, np.int64)
+    for d in range(3):
+        if period[d] > 0.0:
+            lo[d], hi[d] = c[d] - reach, c[d] + reach + 1
+        else:
+            lo[d], hi[d] = max(c[d] - reach, 0), min(c[d] + reach + 1, dims[d])
+    runs_x = hi[0] - lo[0] if period[0] > 0.0 else 1  # periodic x: one run per cell
+    for zz in range(lo[2], hi[2]):
+        z = zz % dims[2]
+        for yy in range(lo[1], hi[1]):
+            y = yy % dims[1]
+            row = (z * dims[1] + y) * dims[0]
+            for run in range(runs_x):
+                if period[0] > 0.0:
+                    x0 = (lo[0] + run) % dims[0]
+                    first, last = start[row + x0], start[row + x0 + 1]
+                else:  # the cells of a row are contiguous in the sorted order: one run
+                    first, last = start[row + lo[0]], start[row + hi[0]]
+                for j in range(first, last):
+                    if j == i:
+                        continue
+                    d0 = wrap(xs[j, 0] - xs[i, 0], period[0])
+                    d1 = wrap(xs[j, 1] - xs[i, 1], period[1])
+                    d2 = wrap(xs[j, 2] - xs[i, 2], period[2])
+                    if d0 * d0 + d1 * d1 + d2 * d2 < r2max:
+                        if store:
+                            out[at + found] = j
+                        found += 1
+    return found
+
+
+@njit(cache=True, parallel=True)
+def sorted_lists(x, cell, r2max, reach, origin, period):
+    """Sort x by cell and build full neighbour lists (self excluded) of the sorted particles.
+
+    Along a periodic axis (period > 0) the cells tile [origin, origin + period) exactly and
+    x must lie inside it. Returns (order, offsets, nbr): x[order] is the sorted set; the
+    neighbours of sorted particle i are nbr[offsets[i]:offsets[i + 1]], in cell order.
+    """
+    n = x.shape[0]
+    lo = np.empty(3)
+    size = np.empty(3)
+    dims = np.empty(3, np.int64)
+    for d in range(3):
+        if period[d] > 0.0:
+            lo[d] = origin[d]
+            dims[d] = max(int(period[d] / cell), 1)
+            size[d] = period[d] / dims[d]
+        else:
+            lo[d] = x[:, d].min()
+            dims[d] = int((x[:, d].max() - lo[d]) / cell) + 1
+            size[d] = cell
+    ncell = dims[0] * dims[1] * dims[2]
+    key = np.empty(n, np.int64)
+    for i in prange(n):
+        c0 = min(max(int((x[i, 0] - lo[0]) / size[0]), 0), dims[0] - 1)
+        c1 = min(max(int((x[i, 1] - lo[1]) / size[1]), 0), dims[1] - 1)
+        c2 = min(max(int((x[i, 2] - lo[2]) / size[2]), 0), dims[2] - 1)
+        key[i] = (c2 * dims[1] + c1) * dims[0] + c0
+    start = np.zeros(ncell + 1, np.int64)
+    for i in range(n):
+        start[key[i] + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):  # stable: equal keys keep their previous order
+        order[fill[key[i]]] = i
+        fill[key[i]] += 1
+    xs = np.empty((n, 3))
+    ks = np.empty(n, np.int64)
+    for i in prange(n):
+        xs[i] = x[order[i]]
+        ks[i] = key[order[i]]
+
+    counts = np.zeros(n + 1, np.int64)
+    empty = np.empty(0, np.int32)
+    for i in prange(n):
+        counts[i + 1] = _scan(i, xs, ks, dims, start, r2max, reach, period, empty, 0)
+    for i in range(n):
+        counts[i + 1] += counts[i]
+    nbr = np.empty(counts[n], np.int32)
+    for i in prange(n):
+        _scan(i, xs, ks, dims, start, r2max, reach, period, nbr, counts[i])
+    return order, counts, nbr
+
+
+def list_radius(h: float) -> float:
+    return SUPPORT * h * (1.0 + SKIN)
+
+
+def cell_size(x: np.ndarray, radius: float) -> float:
+    """Half the list radius (a 5^3 stencil scans 42 % fewer candidates than 3^3 cells of the
+    full radius), widened when the bounding box would need far more cells than particles
+    (scattered debris); any cell >= radius / REACH keeps the stencil exact."""
+    extent = np.ptp(x, axis=0) if x.shape[0] else np.zeros(3)
+    cell = radius / REACH
+    while np.prod(np.floor(extent / cell) + 1) > 8 * x.shape[0] + 4096:
+        cell *= 1.5
+    return cell
+
+
+def update(state: State, force: bool = False) -> bool:
+    """Rebuild the lists (and sort the particles) when the skin is used up or ``force``."""
+    sc = state.scratch
+    radius = list_radius(state.h)
+    if not force and "nbr" in sc:
+        d = state.x - state.x_ref
+        per = state.period
+        d = np.where(per > 0, d - per * np.floor(d / np.where(per > 0, per, 1.0) + 0.5), d)
+        moved = np.max(np.sum(d**2, axis=1)) if state.n else 0.0
+        if moved < (0.5 * SKIN * SUPPORT * state.h) ** 2:
+            return False
+    period = state.period
+    if np.any(period > 0) and np.any((period > 0) & (period < (2 * REACH + 1) * radius / REACH)):
+        raise ValueError(f"periodic box {period} too small: each period must be at least "
+                         f"{(2 * REACH + 1) * radius / REACH:.4g} m (2.5 list radii)")
+    sc.pop("nbr", None)  # free the old list first: the peak memory holds one list, not two
+    sc.pop("offsets", None)
+    order, offsets, nbr = sorted_lists(state.x, cell_size(state.x, radius), radius * radius,
+                                       REACH, state.origin, period)
+    state.permute(order)
+    state.x_ref = state.x.copy()
+    sc["offsets"], sc["nbr"] = offsets, nbr
+    sc["rebuilds"] = sc.get("rebuilds", 0) + 1  # diagnostics (bench)
+    return True
+
+
+@njit(cache=True, parallel=True)
+def count_within(offsets, nbr, x, r2max, period):
+    """Number of listed (i, j) pairs closer than sqrt(r2max), without temporaries."""
+    total = 0
+    for i in prange(x.shape[0]):
+        for k in range(offsets[i], offsets[i + 1]):
+            j = nbr[k]
+            d0 = wrap(x[j, 0] - x[i, 0], period[0])
+            d1 = wrap(x[j, 1] - x[i, 1], period[1])
+            d2 = wrap(x[j, 2] - x[i, 2], period[2])
+            if d0 * d0 + d1 * d1 + d2 * d2 < r2max:
+                total += 1
+    return total
+
+
+def neighbours_within(state: State, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """(i, j) of every listed pair closer than radius, for diagnostics and tests."""
+    offsets, nbr = state.scratch["offsets"], state.scratch["nbr"]
+    i = np.repeat(np.arange(state.n), np.diff(offsets))
+    j = nbr.astype(np.int64)
+    d = state.x[j] - state.x[i]
+    per = state.period
+    d = np.where(per > 0, d - per * np.floor(d / np.where(per > 0, per, 1.0) + 0.5), d)
+    close = np.sum(d**2, axis=1) < radius * radius
+    return i[close], j[close]

@@ -1,0 +1,174 @@
+"""The particle state: a struct of numpy arrays, plus the rigid sphere and run counters.
+
+Vectors are (n, 3), tensors (n, 3, 3); SI units. Velocities live at half steps (leapfrog):
+after a step, ``v`` is v^{n+1/2} and ``a`` is a^{n+1}; :func:`velocity_at_step` gives v^{n+1}.
+Particles are reordered by cell from time to time (:mod:`sph_impact.neighbours`); ``pid``
+follows them so outputs can name a particle by its original index.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sph_impact import numerics as nm
+
+# Fields that belong to particles and are permuted together when particles are sorted.
+PARTICLE_FIELDS = (
+    "x", "v", "a", "v_hold", "hold", "x_ref", "m", "rho", "e", "e_th", "eps_p", "w_p", "p",
+    "cs", "T", "s", "R", "mat", "body", "pid", "k_contact", "mu_max", "av_switch",
+)
+
+
+@dataclass
+class RigidSphere:
+    """Rigid projectile: translates only along ``axis`` when ``axis`` is non-zero."""
+
+    center: np.ndarray  # (3,) m
+    velocity: np.ndarray  # (3,) m/s, at half steps like the particles
+    accel: np.ndarray  # (3,) m/s^2
+    radius: float
+    mass: float
+    axis: np.ndarray  # (3,) unit vector of the allowed motion, zeros = free translation
+    active: bool = True
+
+
+@dataclass
+class State:
+    # particle fields
+    x: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    v_hold: np.ndarray  # prescribed velocity of held components
+    hold: np.ndarray  # (n, 3) bool: component held at v_hold (encastre, rollers, piston)
+    x_ref: np.ndarray  # positions at the last neighbour build (Verlet skin)
+    m: np.ndarray
+    rho: np.ndarray
+    e: np.ndarray  # total specific internal energy [J/kg], the EOS energy
+    e_th: np.ndarray  # dissipated heat per mass [J/kg]: temperature comes from it
+    eps_p: np.ndarray
+    w_p: np.ndarray  # plastic work per mass [J/kg]
+    p: np.ndarray  # pressure [Pa]
+    cs: np.ndarray  # longitudinal sound speed sqrt(c_eos^2 + 4G/3rho) [m/s]
+    T: np.ndarray  # temperature [K]
+    s: np.ndarray  # deviatoric Cauchy stress [Pa]
+    R: np.ndarray  # Monaghan artificial stress / rho^2 [Pa m^6/kg^2]
+    mat: np.ndarray  # int32 row of ``materials``
+    body: np.ndarray  # int32 index of the body in the case
+    pid: np.ndarray  # int64 original particle index
+    k_contact: np.ndarray  # penalty stiffness of the particle against rigid surfaces [N/m]
+    mu_max: np.ndarray  # largest viscous mu_ij of the particle (time step limit) [m/s]
+    av_switch: np.ndarray  # Balsara factor in [0, 1] on the particle's artificial viscosity
+    # shared data
+    materials: np.ndarray  # (n_materials, PACKED_SIZE)
+    h: float
+    dx: float
+    kernel: int
+    num: np.ndarray = field(default_factory=lambda: np.zeros(nm.SIZE))  # numerics slots
+    walls: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # (point, normal) rows
+    period: np.ndarray = field(default_factory=lambda: np.zeros(3))  # 0: axis not periodic
+    origin: np.ndarray = field(default_factory=lambda: np.zeros(3))  # start of a periodic box
+    omega_contact: float = 0.0  # highest penalty frequency sqrt(k/m) [1/s], time step limit
+    sphere: RigidSphere | None = None
+    # run counters and energy accounts [J]
+    t: float = 0.0
+    step: int = 0
+    dt_prev: float = 0.0
+    work_boundary: float = 0.0  # work done on the particles by held components
+    heat_friction: float = 0.0
+    energy_contact: float = 0.0  # penalty potential now stored
+    impulse_held: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    impulse_contact: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    # scratch, rebuilt every step (not part of a checkpoint)
+    scratch: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def n(self) -> int:
+        return self.x.shape[0]
+
+    @property
+    def friction(self) -> float:
+        return float(self.num[nm.FRICTION])
+
+    @property
+    def r_contact(self) -> float:
+        return float(self.num[nm.R_PARTICLE])
+
+    def permute(self, order: np.ndarray) -> None:
+        """Reorder every particle field by ``order``."""
+        for name in PARTICLE_FIELDS:
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
+
+
+def allocate(n: int, materials: np.ndarray, h: float, dx: float, kernel: int) -> State:
+    """Zeroed state for n particles."""
+    z = np.zeros
+    return State(
+        x=z((n, 3)), v=z((n, 3)), a=z((n, 3)), v_hold=z((n, 3)), hold=z((n, 3), np.bool_),
+        x_ref=z((n, 3)), m=z(n), rho=z(n), e=z(n), e_th=z(n), eps_p=z(n), w_p=z(n), p=z(n),
+        cs=z(n), T=z(n), s=z((n, 3, 3)), R=z((n, 3, 3)), mat=z(n, np.int32),
+        body=z(n, np.int32), pid=np.arange(n, dtype=np.int64), k_contact=z(n), mu_max=z(n),
+        av_switch=np.ones(n),
+        materials=np.ascontiguousarray(materials), h=h, dx=dx, kernel=kernel,
+    )
+
+
+def velocity_at_step(state: State) -> np.ndarray:
+    """v^{n+1} = v^{n+1/2} + dt/2 a^{n+1}, with held components at their prescribed value."""
+    v = state.v + 0.5 * state.dt_prev * state.a
+    return np.where(state.hold, state.v_hold, v)
+
+
+def sphere_velocity_at_step(state: State) -> np.ndarray:
+    sp = state.sphere
+    return sp.velocity + 0.5 * state.dt_prev * sp.accel
+
+
+def to_arrays(state: State) -> dict[str, np.ndarray]:
+    """Everything a checkpoint needs, as named arrays."""
+    out = {name: getattr(state, name) for name in PARTICLE_FIELDS}
+    out["materials"] = state.materials
+    out["num"] = state.num
+    out["walls"] = state.walls
+    out["periodic"] = np.stack([state.period, state.origin])
+    scalars = np.array([state.h, state.dx, state.kernel, state.t, state.step, state.dt_prev,
+                        state.work_boundary, state.heat_friction, state.energy_contact,
+                        state.omega_contact])
+    out["scalars"] = scalars
+    out["impulse_held"] = state.impulse_held
+    out["impulse_contact"] = state.impulse_contact
+    if state.sphere is not None:
+        sp = state.sphere
+        out["sphere_vectors"] = np.stack([sp.center, sp.velocity, sp.accel, sp.axis])
+        out["sphere_scalars"] = np.array([sp.radius, sp.mass, float(sp.active)])
+    return out
+
+
+def from_arrays(arrays: dict[str, np.ndarray]) -> State:
+    """Inverse of :func:`to_arrays`."""
+    sc = arrays["scalars"]
+    fields = {name: np.array(arrays[name]) for name in PARTICLE_FIELDS}
+    state = State(**fields, materials=np.array(arrays["materials"]), h=float(sc[0]),
+                  dx=float(sc[1]), kernel=int(sc[2]), num=np.array(arrays["num"]),
+                  walls=np.array(arrays["walls"]), omega_contact=float(sc[9]),
+                  period=np.array(arrays["periodic"][0]),
+                  origin=np.array(arrays["periodic"][1]))
+    state.t, state.step, state.dt_prev = float(sc[3]), int(sc[4]), float(sc[5])
+    state.work_boundary, state.heat_friction, state.energy_contact = (float(v) for v in sc[6:9])
+    state.impulse_held = np.array(arrays["impulse_held"])
+    state.impulse_contact = np.array(arrays["impulse_contact"])
+    if "sphere_vectors" in arrays:
+        vec, ss = arrays["sphere_vectors"], arrays["sphere_scalars"]
+        state.sphere = RigidSphere(center=vec[0].copy(), velocity=vec[1].copy(),
+                                   accel=vec[2].copy(), axis=vec[3].copy(),
+                                   radius=float(ss[0]), mass=float(ss[1]),
+                                   active=bool(ss[2]))
+    return state
+
+
+def copy(state: State) -> State:
+    """A deep copy (scratch dropped)."""
+    out = from_arrays({k: np.array(v) for k, v in to_arrays(state).items()})
+    return dataclasses.replace(out, scratch={})

@@ -1,0 +1,88 @@
+"""One time step: the algorithm, each line a call into one module."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from sph_impact import contact, equations, integrator, neighbours, strength, viscosity
+from sph_impact import numerics as nm
+from sph_impact.state import State
+
+# Below this many particles a step runs on one thread: the ~8 parallel regions of a step cost
+# more in start-up and barriers than they save (much more on a machine shared with other jobs).
+PARALLEL_MIN = 5000
+
+
+def step(state: State, dt: float) -> None:
+    """Advance the state from t^n to t^{n+1} = t^n + dt (leapfrog, see integrator)."""
+    threads = numba.get_num_threads()
+    if state.n < PARALLEL_MIN and threads > 1:
+        numba.set_num_threads(1)
+    try:
+        _step(state, dt)
+    finally:
+        numba.set_num_threads(threads)
+
+
+def _step(state: State, dt: float) -> None:
+    integrator.kick(state, dt)               # v^{n+1/2} from a^n
+    integrator.drift(state, 0.5 * dt)        # x^{n+1/2}
+    neighbours.update(state, force=state.scratch.pop("force_rebuild", False))
+    velocity_gradient(state)                 # L, G, viscous heat at n+1/2
+    stress_update(state, dt)                 # rho, s (Jaumann + return), e, T, p at n+1
+    integrator.drift(state, 0.5 * dt)        # x^{n+1}
+    internal_forces(state, integrator.predicted_velocity(state, dt))  # a^{n+1}
+    contact.apply(state, state.walls, dt, state.friction, state.r_contact)
+    viscosity_switch(state)                  # Balsara factors for the next step's sweeps
+    integrator.finish(state, dt)
+
+
+def initialize(state: State) -> None:
+    """Pressure, sound speed and a^0 of the initial state (before the first step)."""
+    strength.initial_state(state.materials, state.mat, state.rho, state.e, state.s, state.T,
+                           state.p, state.cs, state.R, state.num)
+    neighbours.update(state, force=True)
+    internal_forces(state)
+    contact.apply(state, state.walls, 0.0, 0.0, state.r_contact)
+
+
+def viscosity_switch(state: State) -> None:
+    """Balsara factors from this step's L; both sweeps of the next step use the same ones, so
+    viscous work and heating stay partners."""
+    if state.num[nm.AV_SWITCH] > 0:
+        state.av_switch = viscosity.balsara(state.scratch["L"], state.cs, state.h)
+
+
+def _scratch(state: State, name: str, shape: tuple[int, ...]) -> np.ndarray:
+    arr = state.scratch.get(name)
+    if arr is None or arr.shape != shape:
+        arr = state.scratch[name] = np.zeros(shape)
+    return arr
+
+
+def velocity_gradient(state: State) -> None:
+    n = state.n
+    sc = state.scratch
+    equations.rates(sc["offsets"], sc["nbr"], state.x, state.v, state.m, state.rho, state.cs,
+                    state.R, state.av_switch, state.h, state.kernel, state.num, state.period,
+                    _scratch(state, "L", (n, 3, 3)),
+                    _scratch(state, "G", (n, 3, 3)), _scratch(state, "heat", (n,)),
+                    _scratch(state, "work_as", (n,)), state.mu_max)
+
+
+def stress_update(state: State, dt: float) -> None:
+    sc = state.scratch
+    strength.update(state.materials, state.mat, state.rho, state.s, state.eps_p, state.e,
+                    state.e_th, state.w_p, state.p, state.T, state.cs, state.R, sc["L"], sc["G"],
+                    sc["heat"], sc["work_as"], dt, state.num)
+
+
+def internal_forces(state: State, v: np.ndarray | None = None) -> None:
+    """a from stress, artificial stress and viscosity; the viscosity sees v (default state.v)."""
+    sc = state.scratch
+    equations.forces(sc["offsets"], sc["nbr"], state.x, state.v if v is None else v, state.m,
+                     state.rho, state.cs,
+                     state.s, state.p, state.R, state.av_switch, state.h, state.kernel,
+                     state.num, state.period,
+                     _scratch(state, "A", (state.n, 6)), state.a)

@@ -1,0 +1,90 @@
+"""Constitutive update of every particle over one step: density, deviatoric stress, energy,
+temperature, pressure, sound speed and artificial stress, from the sweep-1 rates.
+
+- continuity: rho^{n+1} = rho^n - dt tr G;
+- deviator: Jaumann rate with isotropic shear elasticity (paper Eq. 4),
+    s_trial = s + dt (2 G dev D + W s - s W),   D = sym L, W = skew L,
+  G from E(T) and nu (:func:`material.elasticity.moduli`), then the shared J2/Johnson–Cook
+  radial return :func:`material.return_map.deviatoric_return`;
+- energy: de/dt = sigma_mid : G / rho_mid^2 + viscous heat + artificial-stress work, with
+  sigma_mid = (sigma^n + sigma^{n+1})/2. The Mie–Grüneisen pressure is affine in e, so
+  p^{n+1} = p_c(rho^{n+1}) + g e^{n+1} and the midpoint rule is solved exactly for e^{n+1};
+- heat: e_th gains beta x plastic work (beta from the material, 0.9) and the viscous heat
+  (shock dissipation); T = temperature_from_energy(e_th) carries the latent heat of Table 5.
+  The reversible compression energy stays in e but does not heat.
+Pressure and sound speed: :func:`material.eos.pressure` (Eqs. 5–6).
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from material import layout
+from material.elasticity import moduli
+from material.eos import pressure
+from material.return_map import deviatoric_return, equivalent_rate
+from material.thermal import temperature_from_energy
+from sph_impact import numerics as nm
+from sph_impact.equations import matmul3
+from sph_impact.viscosity import artificial_stress
+
+
+@njit(cache=True)
+def _update_one(p, rho0, s0, eps_p0, e0, e_th0, p0, T0, L, G, heat, work_as, dt, as_eps):
+    trG = G[0, 0] + G[1, 1] + G[2, 2]
+    rho1 = rho0 - dt * trG
+    rho_m = 0.5 * (rho0 + rho1)
+    D = 0.5 * (L + L.T)
+    W = 0.5 * (L - L.T)
+    trD = (D[0, 0] + D[1, 1] + D[2, 2]) / 3.0
+    for k in range(3):
+        D[k, k] -= trD
+    _, Gm, _ = moduli(p, T0, equivalent_rate(D * dt, dt))
+    Ws = matmul3(W, s0)
+    s_trial = s0 + dt * (2.0 * Gm * D + Ws + Ws.T)  # s W = -(W s)^T for symmetric s
+    s1, eps_p1, dg = deviatoric_return(p, s_trial, eps_p0, dt, T0, Gm)
+    dwp = np.sqrt(1.5 * np.sum(s1 * s1)) * dg / rho_m  # plastic work per mass
+
+    sg = 0.5 * np.sum((s0 + s1) * G)
+    pc = pressure(p, rho1, 0.0)[0]
+    g = pressure(p, rho1, 1.0)[0] - pc  # dp/de at rho1 (exact: affine in e)
+    irm2 = 1.0 / (rho_m * rho_m)
+    rhs = e0 + dt * irm2 * (sg - 0.5 * (p0 + pc) * trG) + dt * (heat + work_as)
+    denom = 1.0 + 0.5 * dt * g * trG * irm2
+    e1 = rhs / denom if denom > 0.5 else rhs - dt * irm2 * 0.5 * g * e0 * trG
+    e_th1 = e_th0 + p[layout.BETA] * dwp + dt * heat
+    T1 = temperature_from_energy(p, e_th1)
+    p1, c2 = pressure(p, rho1, e1)
+    _, G1, _ = moduli(p, T1, 0.0)
+    cs = np.sqrt(c2 + 4.0 * G1 / (3.0 * rho1))
+    sigma = s1.copy()
+    for k in range(3):
+        sigma[k, k] -= p1
+    R = artificial_stress(sigma, rho1, as_eps)
+    return rho1, s1, eps_p1, e1, e_th1, p1, T1, cs, R, dwp
+
+
+@njit(cache=True, parallel=True)
+def update(materials, mat, rho, s, eps_p, e, e_th, w_p, p, T, cs, R, L, G, heat, work_as,
+           dt, num):
+    """Advance every particle's material state by dt (in place)."""
+    as_eps = num[nm.AS_EPS]
+    for i in prange(rho.shape[0]):
+        (rho[i], s[i], eps_p[i], e[i], e_th[i], p[i], T[i], cs[i], R[i], dwp) = _update_one(
+            materials[mat[i]], rho[i], s[i], eps_p[i], e[i], e_th[i], p[i], T[i], L[i], G[i],
+            heat[i], work_as[i], dt, as_eps)
+        w_p[i] += dwp
+
+
+@njit(cache=True, parallel=True)
+def initial_state(materials, mat, rho, e, s, T, p, cs, R, num):
+    """Pressure, sound speed and artificial stress of the initial state."""
+    for i in prange(rho.shape[0]):
+        pm = materials[mat[i]]
+        pr, c2 = pressure(pm, rho[i], e[i])
+        p[i] = pr
+        _, G1, _ = moduli(pm, T[i], 0.0)
+        cs[i] = np.sqrt(c2 + 4.0 * G1 / (3.0 * rho[i]))
+        sigma = s[i].copy()
+        for k in range(3):
+            sigma[k, k] -= pr
+        R[i] = artificial_stress(sigma, rho[i], num[nm.AS_EPS])

@@ -1,0 +1,93 @@
+"""Monaghan artificial viscosity (Monaghan & Gingold 1983) and artificial stress
+(Monaghan 2000, JCP 159:290; Gray, Monaghan & Swift 2001, CMAME 190:6641).
+
+Viscosity, for approaching pairs (v_ij . x_ij < 0):
+    mu_ij = h v_ij . x_ij / (r_ij^2 + eta^2 h^2),
+    Pi_ij = f_ij (-alpha c_ij mu_ij + beta mu_ij^2) / rho_ij      (bars: pair means)
+with the Balsara (1995) switch f_ij = (f_i + f_j)/2, f_i = |div v| / (|div v| + |curl v| +
+1e-4 c_i / h): 1 in a shock, 0 in isochoric plastic flow, where the unswitched viscosity of a
+solid (~rho alpha c h |grad v|) would rival the flow stress and stiffen the material (the
+Taylor bar shortens 10-15 % too little without it).
+Artificial stress: in the principal frame of the Cauchy stress, R' = -eps sigma' / rho^2 for
+each tensile principal stress sigma' > 0 (zero otherwise), rotated back; a pair feels
+(R_i + R_j) f_ij^n with f_ij = W(r_ij) / W(dx). It repels particles only where the material is
+in tension, which is where SPH clumps (the tensile instability).
+"""
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def monaghan_pi(vdotx, r2, h, c_mean, rho_mean, alpha, beta, eta):
+    """(Pi_ij [m^5/(kg s^2)], mu_ij [m/s]); zero for receding pairs (written without a branch:
+    mu = 0 there)."""
+    mu = h * min(vdotx, 0.0) / (r2 + eta * eta * h * h)
+    return (-alpha * c_mean * mu + beta * mu * mu) / rho_mean, mu
+
+
+def balsara(L: np.ndarray, cs: np.ndarray, h: float) -> np.ndarray:
+    """Balsara factor of every particle from its velocity gradient L (n, 3, 3)."""
+    div = np.abs(np.trace(L, axis1=1, axis2=2))
+    curl = np.sqrt((L[:, 2, 1] - L[:, 1, 2]) ** 2 + (L[:, 0, 2] - L[:, 2, 0]) ** 2
+                   + (L[:, 1, 0] - L[:, 0, 1]) ** 2)
+    return div / (div + curl + 1e-4 * cs / h)
+
+
+@njit(cache=True)
+def sym_eig3(a):
+    """Eigenvalues and eigenvectors (columns) of a symmetric 3x3 matrix by cyclic Jacobi.
+
+    A handful of sweeps reach round-off for 3x3; no LAPACK call inside the particle loop.
+    """
+    m = a.copy()
+    vec = np.eye(3)
+    for _ in range(12):
+        off = m[0, 1] ** 2 + m[0, 2] ** 2 + m[1, 2] ** 2
+        scale = m[0, 0] ** 2 + m[1, 1] ** 2 + m[2, 2] ** 2
+        if off <= 1e-30 * scale or off == 0.0:
+            break
+        for p, q in ((0, 1), (0, 2), (1, 2)):
+            if m[p, q] == 0.0:
+                continue
+            theta = 0.5 * (m[q, q] - m[p, p]) / m[p, q]
+            t = np.sign(theta) / (abs(theta) + np.sqrt(theta * theta + 1.0))
+            if theta == 0.0:
+                t = 1.0
+            c = 1.0 / np.sqrt(t * t + 1.0)
+            s = t * c
+            for k in range(3):  # m <- m J (columns p, q)
+                mkp, mkq = m[k, p], m[k, q]
+                m[k, p] = c * mkp - s * mkq
+                m[k, q] = s * mkp + c * mkq
+            for k in range(3):  # m <- J^T m (rows p, q)
+                mpk, mqk = m[p, k], m[q, k]
+                m[p, k] = c * mpk - s * mqk
+                m[q, k] = s * mpk + c * mqk
+            for k in range(3):
+                vkp, vkq = vec[k, p], vec[k, q]
+                vec[k, p] = c * vkp - s * vkq
+                vec[k, q] = s * vkp + c * vkq
+    return np.array([m[0, 0], m[1, 1], m[2, 2]]), vec
+
+
+@njit(cache=True)
+def artificial_stress(sigma, rho, eps):
+    """R / rho^2: the tensor added to sigma / rho^2 in the momentum equation."""
+    out = np.zeros((3, 3))
+    if eps == 0.0:
+        return out
+    # Gershgorin: no principal stress can be tensile -> nothing to do (the common case)
+    bound = -np.inf
+    for a in range(3):
+        bound = max(bound, sigma[a, a] + abs(sigma[a, (a + 1) % 3]) + abs(sigma[a, (a + 2) % 3]))
+    if bound <= 0.0:
+        return out
+    lam, vec = sym_eig3(sigma)
+    for k in range(3):
+        if lam[k] > 0.0:
+            r = -eps * lam[k] / (rho * rho)
+            for a in range(3):
+                for b in range(3):
+                    out[a, b] += r * vec[a, k] * vec[b, k]
+    return out

@@ -1,0 +1,86 @@
+"""Tier 1 (SPH): case files. A case file is the whole configuration of a run; errors are one
+line naming the file and the key."""
+
+from pathlib import Path
+
+import pytest
+
+from sph_impact import load_case, paper_test_case, taylor_case
+from sph_impact.bodies import build_state
+
+ROOT = Path(__file__).resolve().parents[1]
+
+GOOD = """
+name = "mini"
+spacing_mm = 0.5
+end_time_us = 2.0
+friction = 0.3
+[numerics]
+kernel = "wendland_c2"
+cfl = 0.25
+[[body]]
+name = "plate"
+kind = "box"
+material = "table7"
+size_mm = [6, 6, 2]
+center_mm = [0, 0, -1]
+encastre = "edges"
+[[body]]
+name = "projectile"
+kind = "rigid_sphere"
+material = "al2024_t351"
+diameter_mm = 1.5
+center_mm = [0, 0, 0.8]
+velocity_km_s = [0, 0, -1.93]
+"""
+
+
+def test_case_file_builds_the_bodies_it_describes(tmp_path) -> None:
+    path = tmp_path / "mini.toml"
+    path.write_text(GOOD)
+    case = load_case(path)
+    assert case.numerics.kernel == "wendland_c2" and case.numerics.cfl == 0.25
+    st = build_state(case)
+    assert st.n == 12 * 12 * 4  # 6 x 6 x 2 mm at 0.5 mm
+    assert st.hold.all(axis=1).sum() == st.n - 6 * 6 * 4  # a clamp of 3 layers (2h = 2.6 dx)
+    assert st.sphere.mass == pytest.approx(2785 * 3.14159265 / 6 * 1.5e-3**3, rel=1e-6)
+    assert st.sphere.velocity[2] == -1930.0 and list(st.sphere.axis) == [0, 0, -1]
+
+
+@pytest.mark.parametrize("edit, key", [
+    (("spacing_mm = 0.5", "spacing_mm = -1"), "spacing_mm"),
+    (('kernel = "wendland_c2"', 'kernel = "gauss"'), "numerics.kernel"),
+    (('kind = "box"', 'kind = "cone"'), "body[0].kind"),
+    (("size_mm = [6, 6, 2]", "size_mm = [6, 6]"), "body[0].size_mm"),
+    (('material = "table7"', 'material = "unobtainium"'), "body[0].material"),
+    (("diameter_mm = 1.5\n", ""), "body[1].diameter_mm"),
+    (("end_time_us = 2.0", "end_time_us = 2.0\nspeed = 3"), "speed"),
+    (('encastre = "edges"', 'encastre = "all"'), "body[0].encastre"),
+])
+def test_case_file_error_names_file_and_key(tmp_path, edit, key) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(GOOD.replace(*edit, 1))
+    with pytest.raises(ValueError) as info:
+        load_case(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: {key}:") and "\n" not in message
+
+
+def test_paper_test_case_is_the_papers_model() -> None:
+    case = paper_test_case(1.93, 2.0, 1.5)
+    plate, proj = case.bodies
+    assert proj.kind == "rigid_sphere" and proj.constrained and case.friction == 0.3
+    assert plate.encastre == "edges" and plate.material.name == "table7"
+    assert plate.size_m[2] == pytest.approx(2e-3) and plate.temperature_K == 296.0
+    assert case.spacing_m == pytest.approx(0.1875e-3)  # eight across the sphere
+    assert case.with_overrides(spacing_mm=0.4, end_us=3).spacing_m == pytest.approx(0.4e-3)
+
+
+def test_bench_and_taylor_cases_load() -> None:
+    case = load_case(ROOT / "bench" / "cases" / "pysph_impact3d.toml")
+    names = [b.material.name for b in case.bodies]
+    assert names == ["pysph_aluminium", "pysph_steel"]
+    st = build_state(case)
+    assert 30_000 < st.n < 45_000  # PySPH's example has 36,962 particles
+    tc = taylor_case(190.0)
+    assert tc.walls and tc.analysis == "taylor"

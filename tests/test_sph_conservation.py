@@ -1,0 +1,145 @@
+"""Tier 2 (SPH): conservation. The discrete equations conserve momentum pair by pair and
+energy between momentum and energy equations exactly (semi-discretely); a run conserves them
+to its time-discretisation error; contact exchanges momentum with the rigid sphere exactly."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from material import params
+from sph_impact import paper_test_case, run_case
+from sph_impact.bodies import build_state
+from sph_impact.case import Body, ImpactCase, resolve_material
+from sph_impact.integrator import time_step
+from sph_impact.state import sphere_velocity_at_step, velocity_at_step
+from sph_impact.step import initialize, internal_forces, step, velocity_gradient
+from sph_impact.viscosity import artificial_stress
+
+
+def _blob(seed: int = 0):
+    """A small aluminium block with random velocities and stresses (tension included)."""
+    al = resolve_material("al2024_t351", None, "test", "material")
+    case = ImpactCase("blob", 1e-3, 1e-6, (Body("b", "box", al, size_m=(6e-3, 5e-3, 4e-3)),),
+                      analysis="none")
+    st = build_state(case)
+    initialize(st)
+    rng = np.random.default_rng(seed)
+    n = st.n
+    st.v = rng.normal(scale=50.0, size=(n, 3))
+    st.x += rng.normal(scale=0.05e-3, size=(n, 3))
+    st.rho *= 1 + rng.normal(scale=0.02, size=n)
+    s = rng.normal(scale=1e8, size=(n, 3, 3))
+    s = 0.5 * (s + s.transpose(0, 2, 1))
+    st.s = s - np.trace(s, axis1=1, axis2=2)[:, None, None] / 3 * np.eye(3)
+    st.p = rng.normal(scale=1e8, size=n)
+    sig = st.s - st.p[:, None, None] * np.eye(3)
+    st.R = np.stack([artificial_stress(sig[i], st.rho[i], 0.3) for i in range(n)])
+    from sph_impact import neighbours
+
+    neighbours.update(st, force=True)
+    return st
+
+
+def test_internal_forces_conserve_linear_momentum() -> None:
+    st = _blob()
+    internal_forces(st)
+    total = np.sum(st.m[:, None] * st.a, axis=0)
+    scale = np.sum(np.abs(st.m[:, None] * st.a))
+    # pairwise antisymmetry leaves round-off only (~1e-16 x scale); a one-sided term is O(1)
+    assert np.all(np.abs(total) < 1e-12 * scale)
+
+
+def test_energy_equation_is_the_partner_of_the_momentum_equation() -> None:
+    """sum m_i (v_i . a_i + de_i/dt) = 0 at one configuration: the power of the internal
+    forces (stress, viscosity, artificial stress) reappears exactly as internal energy."""
+    st = _blob(1)
+    internal_forces(st)
+    velocity_gradient(st)
+    sc = st.scratch
+    sigma = st.s - st.p[:, None, None] * np.eye(3)
+    de = (np.einsum("nij,nij->n", sigma, sc["G"]) / st.rho**2 + sc["heat"] + sc["work_as"])
+    power = np.sum(st.m * np.sum(st.v * st.a, axis=1))
+    gain = np.sum(st.m * de)
+    scale = np.sum(np.abs(st.m * np.sum(st.v * st.a, axis=1)))
+    assert np.sum(st.m * sc["heat"]) > 0  # viscosity does dissipate here
+    assert abs(power + gain) < 1e-11 * scale  # round-off; a mismatched term is O(0.1)
+
+
+def test_corrected_velocity_gradient_is_exact_for_linear_fields() -> None:
+    st = _blob(2)
+    L0 = np.array([[0.3, -1.2, 0.5], [2.0, 0.1, -0.7], [0.4, 0.9, -0.2]]) * 1e4
+    st.v = st.x @ L0.T + [3.0, -1.0, 2.0]
+    velocity_gradient(st)
+    L = st.scratch["L"]
+    B_ok = np.ones(st.n, bool)  # every particle of a block has a well-posed correction
+    # exact up to round-off; the uncorrected gradient is ~40 % off at the corners
+    np.testing.assert_allclose(L[B_ok], np.broadcast_to(L0, L[B_ok].shape), rtol=0,
+                               atol=1e-9 * np.abs(L0).max())
+
+
+def _collision_case(spacing_mm: float) -> ImpactCase:
+    """Two copper blocks meeting head-on at 2 x 150 m/s: plastic flow, shocks, rebound."""
+    cu = resolve_material("ofhc_copper", None, "test", "material")
+    a = Body("a", "box", cu, center_m=(0, 0, 2.0e-3), size_m=(4e-3, 4e-3, 4e-3),
+             velocity_m_s=(0, 0, -150.0), temperature_K=295.0)
+    b = Body("b", "box", cu, center_m=(0, 0, -2.0e-3), size_m=(4e-3, 4e-3, 4e-3),
+             velocity_m_s=(0, 0, 150.0), temperature_K=295.0)
+    return ImpactCase("collision", spacing_mm * 1e-3, 3e-6, (a, b), analysis="none")
+
+
+def test_collision_conserves_momentum_and_energy(tmp_path) -> None:
+    result = run_case(_collision_case(0.5), tmp_path, progress=False)
+    en = result["energy"]
+    assert en["plastic_work_J"] > 0.02 * en["initial_total_J"]  # the test is not elastic
+    # measured 0.08 % (0.06 % at half the time step); a viscous force lagging by half a step
+    # gave 0.9 %, a missing heat term is several %
+    assert abs(en["balance_error_percent"]) < 0.3
+    from sph_impact.run import _load
+
+    st, _ = _load(tmp_path / "checkpoint.npz")
+    p = np.sum(st.m[:, None] * velocity_at_step(st), axis=0)
+    p_scale = np.sum(st.m) * 150.0
+    assert np.all(np.abs(p) < 1e-10 * p_scale)  # symmetric start: zero momentum stays zero
+
+
+def test_rigid_sphere_contact_exchanges_momentum_exactly(tmp_path) -> None:
+    """Before the waves reach the clamp, what the sphere loses along the shot the plate gains;
+    after, the clamp's reaction closes the balance. Both to round-off."""
+    case = paper_test_case(1.93, 2.0, 1.5, spacing_mm=0.4, end_us=1.0, plate_mm=6.0)
+    st = build_state(case)
+    initialize(st)
+    m_s, v_s0 = st.sphere.mass, st.sphere.velocity.copy()
+    p_plate0 = np.sum(st.m[:, None] * st.v, axis=0)
+    while st.t < case.end_time_s:
+        step(st, time_step(st, st.omega_contact))
+    # half-step velocities of both sides: the kicks that changed them used the same forces
+    dp_sphere = m_s * (st.sphere.velocity - v_s0)
+    dp_plate = np.sum(st.m[:, None] * st.v, axis=0) - p_plate0
+    assert dp_sphere[2] > 0.01 * m_s * 1930  # the sphere was really braked
+    assert abs(st.impulse_held[2]) > 1e-3 * abs(dp_sphere[2])  # and the clamp took some
+    # plate + sphere + clamp reaction = 0 along the constrained axis
+    assert abs(dp_plate[2] + dp_sphere[2] - st.impulse_held[2]) < 1e-9 * abs(dp_sphere[2])
+    assert np.allclose(st.impulse_contact, dp_sphere, rtol=1e-9, atol=1e-15)
+    assert sphere_velocity_at_step(st)[2] < 0  # still moving on
+
+
+@pytest.mark.slow
+def test_test1_perforation_conserves_energy_at_coarse_resolution(tmp_path) -> None:
+    """Paper test 1 (1.93 km/s, 2 mm, Table 7, rigid sphere) at 0.25 mm: energy within 1 %.
+    A 6 mm plate: v_out is the same as on 12 or 16 mm to 1e-6 (docs/sph.md, Plate size)."""
+    case = paper_test_case(1.93, 2.0, 1.5, spacing_mm=0.25, plate_mm=6.0)
+    result = run_case(case, tmp_path, progress=False)
+    assert result["perforated"]
+    en = result["energy"]
+    lost = 0.5 * 4.92e-6 * (1930.0**2 - (1e3 * result["v_out_km_s"]) ** 2)
+    assert lost > 0.05 * en["initial_total_J"]  # real exchange, not a fly-through
+    assert abs(en["balance_error_percent"]) < 1.0  # the brief's 1 %; measured 0.10 %
+    assert en["friction_heat_J"] > 0.0
+
+
+def test_table7_is_loadable_with_pe_hugoniot() -> None:
+    pe = resolve_material("table7_pe_hugoniot", None, "test", "material")
+    t7 = params.load("table7")
+    assert pe.c0_m_per_s == 2901.0 and pe.eos.s == 1.481 and pe.eos.gamma0 == 1.644
+    assert dataclasses.replace(pe, eos=t7.eos, name=t7.name) == t7
