@@ -20,8 +20,8 @@ consistent (and symmetric).
 import numpy as np
 from numba import njit, prange
 
-from fem_tensile import linalg3
 from fem_tensile.finite_strain import point_update
+from material import linalg3
 
 NODES = 8
 NDOF = 3 * NODES

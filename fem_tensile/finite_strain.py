@@ -14,7 +14,7 @@ dE/dF uses the derivative of the symmetric tensor logarithm in the eigenbasis of
 import numpy as np
 from numba import njit
 
-from fem_tensile import linalg3
+from material import linalg3
 from material.return_map import update
 
 _EQUAL_EIG = 1e-10  # relative gap below which two eigenvalues are treated as equal

@@ -23,6 +23,7 @@ Each particle gathers over its own list and writes only its own entries (no atom
 import numpy as np
 from numba import njit, prange
 
+from material import linalg3
 from sph_impact import numerics as nm
 from sph_impact.kernels import SUPPORT, shape, sigma
 from sph_impact.neighbours import wrap
@@ -35,36 +36,13 @@ _B_SHAPE_MIN = 0.05
 
 @njit(cache=True)
 def _times_inverse(Q, B, rho):
-    """Q B^-1 by cofactors (no LAPACK call per particle); Q / rho, the uncorrected gradient,
-    when B is nearly singular (a particle with a few neighbours on a sheet or a line)."""
-    c00 = B[1, 1] * B[2, 2] - B[1, 2] * B[2, 1]
-    c01 = B[1, 2] * B[2, 0] - B[1, 0] * B[2, 2]
-    c02 = B[1, 0] * B[2, 1] - B[1, 1] * B[2, 0]
-    det = B[0, 0] * c00 + B[0, 1] * c01 + B[0, 2] * c02
+    """Q B^-1 (no LAPACK call per particle); Q / rho, the uncorrected gradient, when B is
+    nearly singular (a particle with a few neighbours on a sheet or a line)."""
+    det = linalg3.det(B)
     tr = (B[0, 0] + B[1, 1] + B[2, 2]) / 3.0
     if not (tr > 0.01 * rho and det > _B_SHAPE_MIN * tr * tr * tr):
         return Q / rho
-    inv = np.empty((3, 3))
-    inv[0, 0] = c00 / det
-    inv[1, 0] = c01 / det
-    inv[2, 0] = c02 / det
-    inv[0, 1] = (B[0, 2] * B[2, 1] - B[0, 1] * B[2, 2]) / det
-    inv[1, 1] = (B[0, 0] * B[2, 2] - B[0, 2] * B[2, 0]) / det
-    inv[2, 1] = (B[0, 1] * B[2, 0] - B[0, 0] * B[2, 1]) / det
-    inv[0, 2] = (B[0, 1] * B[1, 2] - B[0, 2] * B[1, 1]) / det
-    inv[1, 2] = (B[0, 2] * B[1, 0] - B[0, 0] * B[1, 2]) / det
-    inv[2, 2] = (B[0, 0] * B[1, 1] - B[0, 1] * B[1, 0]) / det
-    return matmul3(Q, inv)
-
-
-@njit(cache=True)
-def matmul3(A, B):
-    """3x3 product without a BLAS call (which costs more than the arithmetic here)."""
-    C = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-    return C
+    return linalg3.mul(Q, linalg3.inv(B))
 
 
 @njit(cache=True)

@@ -18,13 +18,12 @@ Pressure and sound speed: :func:`material.eos.pressure` (Eqs. 5–6).
 import numpy as np
 from numba import njit, prange
 
-from material import layout
+from material import layout, linalg3
 from material.elasticity import moduli
 from material.eos import pressure
 from material.return_map import deviatoric_return, equivalent_rate
 from material.thermal import temperature_from_energy
 from sph_impact import numerics as nm
-from sph_impact.equations import matmul3
 from sph_impact.viscosity import artificial_stress
 
 
@@ -39,7 +38,7 @@ def _update_one(p, rho0, s0, eps_p0, e0, e_th0, p0, T0, L, G, heat, work_as, dt,
     for k in range(3):
         D[k, k] -= trD
     _, Gm, _ = moduli(p, T0, equivalent_rate(D * dt, dt))
-    Ws = matmul3(W, s0)
+    Ws = linalg3.mul(W, s0)
     s_trial = s0 + dt * (2.0 * Gm * D + Ws + Ws.T)  # s W = -(W s)^T for symmetric s
     s1, eps_p1, dg = deviatoric_return(p, s_trial, eps_p0, dt, T0, Gm)
     dwp = np.sqrt(1.5 * np.sum(s1 * s1)) * dg / rho_m  # plastic work per mass

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from skfem import MeshHex
 
-from fem_tensile import linalg3
 from fem_tensile.discretization import discretize
 from fem_tensile.fbar import element_system
 from fem_tensile.finite_strain import log_derivative, point_update
+from material import linalg3
 
 
 def test_jacobi_eigensolver_matches_lapack() -> None:

@@ -1,4 +1,5 @@
-"""3 x 3 linear algebra in plain loops: BLAS/LAPACK call overhead dominates at this size."""
+"""3 x 3 linear algebra in plain loops, for the FE and SPH kernels alike: a BLAS/LAPACK call
+costs more than the arithmetic at this size."""
 
 import numpy as np
 from numba import njit
