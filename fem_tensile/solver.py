@@ -44,6 +44,7 @@ class SolverOptions:
     grow: float = 1.5
     easy_iterations: int = 4  # grow the step after converging in at most this many
     stall_iterations: int = 4  # give up when the residual has not fallen 10x by then
+    max_heating_K: float = 1.0  # most heating of any point in one step
     hold_after_cut: int = 3  # converged steps at the cut size before growing again
     rtol: float = 1e-6  # residual norm relative to the reaction-force norm
     atol_N: float = 1e-9
@@ -141,6 +142,7 @@ class LoadStepper:
                 calm = opt.hold_after_cut
                 continue
             u_new, new_state, force, iters = result
+            heating = float(np.max(new_state.T - state.T))
             self.steps += 1
             self.newton_iterations += iters
             last_du, last_step = u_new - u, step
@@ -148,8 +150,12 @@ class LoadStepper:
             cuts = 0
             on_step(StepRecord(delta, force, u, state, iters))
             calm -= 1
-            if iters <= opt.easy_iterations and calm < 0:
-                step *= opt.grow
+            if heating > opt.max_heating_K:
+                # the return lags T by a step: keep each step's heating small where thermal
+                # softening (theta > theta_trans) can localize the neck
+                step *= max(0.25, opt.max_heating_K / heating)
+            elif iters <= opt.easy_iterations and calm < 0:
+                step *= min(opt.grow, opt.max_heating_K / max(heating, 1e-12))
 
     def _newton(self, u: np.ndarray, state: PointState, step: float, free: np.ndarray):
         """Newton with a backtracking line search on the residual norm.
