@@ -187,23 +187,22 @@ def cmd_impact(args: argparse.Namespace) -> int:
         case = sph_impact.paper_test_case(t.velocity_km_s, t.thickness_mm,
                                           t.projectile_diameter_mm, name=f"test{t.test}")
     case = case.with_overrides(spacing_mm=args.spacing_mm, end_us=args.end_us)
-    out = Path(args.out)
-    try:
-        result = sph_impact.run_case(case, out, progress=not args.quiet, resume=args.resume)
-    except sph_impact.SimulationFaultError as exc:
-        print(f"ionoheal: error: {exc} (checkpoint kept in {out})", file=sys.stderr)
-        return 1
-    _write_run(result, out)
-    return 0
+    return _run_sph(case, Path(args.out), not args.quiet, args.resume)
 
 
 def cmd_taylor(args: argparse.Namespace) -> int:
     import sph_impact  # noqa: PLC0415
 
     case = sph_impact.taylor_case(args.velocity_m_s, args.spacing_mm)
-    out = Path(args.out)
+    return _run_sph(case, Path(args.out), not args.quiet, False)
+
+
+def _run_sph(case, out: Path, progress: bool, resume: bool) -> int:
+    """Run an SPH case; a fault ends with one line and status 1, the checkpoint kept."""
+    import sph_impact  # noqa: PLC0415
+
     try:
-        result = sph_impact.run_case(case, out, progress=not args.quiet)
+        result = sph_impact.run_case(case, out, progress=progress, resume=resume)
     except sph_impact.SimulationFaultError as exc:
         print(f"ionoheal: error: {exc} (checkpoint kept in {out})", file=sys.stderr)
         return 1

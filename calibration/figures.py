@@ -10,6 +10,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
 def point_curves(curves: dict, path: Path) -> Path:
     """True stress–strain of material-point curves, one line per label."""
     fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
@@ -19,11 +27,7 @@ def point_curves(curves: dict, path: Path) -> Path:
     ax.set_ylabel("true stress [MPa]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def tensile_curve(result, path: Path, title: str) -> Path:
@@ -42,11 +46,7 @@ def tensile_curve(result, path: Path, title: str) -> Path:
     ax_t.set_ylabel("temperature [°C]")
     ax_t.grid(alpha=0.3)
     ax_t.legend(fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def data_vs_model(panels: list[tuple[str, object, object]], path: Path, xlabel: str,
@@ -61,8 +61,4 @@ def data_vs_model(panels: list[tuple[str, object, object]], path: Path, xlabel: 
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, title="dots: data, lines: model", title_fontsize=8)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
