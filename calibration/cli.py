@@ -159,6 +159,33 @@ def cmd_calibrate(args: argparse.Namespace) -> None:
     print(f"wrote {out}/parameters.toml, table3.md, stage1.json, stage1_fits.png")
 
 
+def cmd_diagnose(args: argparse.Namespace) -> None:
+    from calibration.diagnose import Diagnoser  # noqa: PLC0415
+    from calibration.diagnosis_report import write_diagnosis  # noqa: PLC0415
+
+    if args.folds < 0 or args.folds == 1:
+        raise InputError(f"--folds: expected 0 (leave one condition out) or at least 2, got "
+                         f"{args.folds}")
+    dataset = read_tensile_dataset(args.data)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    def progress(line: str) -> None:
+        if not args.quiet:
+            print(f"diagnose: {line}", file=sys.stderr, flush=True)
+
+    diagnosis = Diagnoser(dataset, params.load(args.params), args.folds, progress).run()
+    write_diagnosis(diagnosis, out, dataset.comment)
+    base = diagnosis.baseline.heldout_rmse_MPa
+    print(f"baseline johnson_cook: held-out RMSE {base:.4f} MPa")
+    for f in diagnosis.findings or ():
+        print(f"finding {f.effect} (covariate {f.covariate}): gain {f.gain:.2f}")
+    if not diagnosis.findings:
+        print("no finding: Johnson–Cook describes the data to within their noise")
+    print(f"wrote {out}/diagnosis.json, report.md, log.jsonl and "
+          f"{len(diagnosis.findings)} figure(s)")
+
+
 def _write_run(result: dict, out: Path) -> None:
     keys = ("v_in_km_s", "v_out_km_s", "perforated", "hole_diameter_entry_mm",
             "hole_diameter_exit_mm", "exit_melt_zone_diameter_mm", "max_temperature_K",
@@ -311,6 +338,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", default="table3",
                    help="set giving the values stage 1 does not fit (E(T), theta_melt, ...)")
     p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("diagnose", help="what Johnson–Cook gets wrong in a tensile dataset, "
+                       "which extension explains it, and the held-out gain")
+    p.add_argument("data", help="tensile data directory (data-format §1), measure = true")
+    p.add_argument("--out", required=True)
+    p.add_argument("--params", default="table7",
+                   help="set giving E(T), nu, theta_melt, eps0 and the starting values")
+    p.add_argument("--folds", type=int, default=5,
+                   help="cross-validation folds over test conditions (0: leave one out)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=cmd_diagnose)
 
     p = sub.add_parser("impact", help="SPH simulation of an impact test (paper §2.5)")
     p.add_argument("--test", type=int, default=None, help="test number of Table 1")

@@ -5,9 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+
+def _rms(r) -> float:
+    return float(np.sqrt(np.mean(np.asarray(r) ** 2)))
 
 
 def _save(fig, path: Path) -> Path:
@@ -61,4 +66,52 @@ def data_vs_model(panels: list[tuple[str, object, object]], path: Path, xlabel: 
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, title="dots: data, lines: model", title_fontsize=8)
+    return _save(fig, path)
+
+
+def finding(d, f, picks: list[int], path: Path) -> Path:
+    """One diagnosis finding: residual against its covariate (left) and data, baseline and
+    extended model on the curves that show it best (right); predictions are held out."""
+    fig, (ax_r, ax_c) = plt.subplots(1, 2, figsize=(11, 4.2), dpi=120)
+    base = d.baseline.heldout_MPa
+    ext = (f.evaluated or d.extended).heldout_MPa
+    label_ext = (f.evaluated or d.extended).fit.spec.name.replace("johnson_cook+", "JC + ")
+    if f.covariate in ("strain_rate", "temperature"):
+        x = [c.strain_rate_per_s if f.covariate == "strain_rate" else c.temperature_C
+             for c in d.curves]
+        ax_r.plot(x, [_rms(r) for r in base], "o", label="baseline JC")
+        ax_r.plot(x, [_rms(r) for r in ext], "s", mfc="none", label=label_ext)
+        ax_r.set_ylabel("held-out RMS residual per curve [MPa]")
+        if f.covariate == "strain_rate":
+            ax_r.set_xscale("log")
+            ax_r.set_xlabel("nominal strain rate [1/s]")
+        else:
+            ax_r.set_xlabel("initial temperature [°C]")
+    else:
+        for k, i in enumerate(picks):
+            c, ep = d.curves[i], d.baseline.eps_p[i]
+            x = ep if f.covariate == "plastic_strain" else c.strain - ep
+            keep = ep > 0.002 if f.covariate == "plastic_strain" else ep <= 0.002
+            ax_r.plot(x[keep], base[i][keep], ".", ms=3, color=f"C{k}",
+                      label=f"baseline, {c.curve_id}")
+            ax_r.plot(x[keep], ext[i][keep], "x", ms=3, color=f"C{k}", alpha=0.5,
+                      label=f"{label_ext}, {c.curve_id}")
+        ax_r.axhline(0.0, color="k", lw=0.5)
+        ax_r.set_xlabel(f.covariate.replace("_", " ") + " [-]")
+        ax_r.set_ylabel("held-out residual, model - data [MPa]")
+    ax_r.grid(alpha=0.3)
+    ax_r.legend(fontsize=7)
+    for k, i in enumerate(picks):
+        c = d.curves[i]
+        ax_c.plot(c.strain, c.stress_MPa, ".", ms=2, color=f"C{k}", alpha=0.4)
+        ax_c.plot(c.strain, c.stress_MPa + base[i], "--", color=f"C{k}", lw=1,
+                  label=f"{c.curve_id}: baseline")
+        ax_c.plot(c.strain, c.stress_MPa + ext[i], "-", color=f"C{k}", lw=1,
+                  label=f"{c.curve_id}: {label_ext}")
+    ax_c.set_xlabel("true strain [-]")
+    ax_c.set_ylabel("true stress [MPa]")
+    ax_c.grid(alpha=0.3)
+    ax_c.legend(fontsize=7, title="dots: data; lines: held-out predictions",
+                title_fontsize=7)
+    fig.suptitle(f"{f.effect} (covariate: {f.covariate})", fontsize=10)
     return _save(fig, path)

@@ -54,6 +54,13 @@ CONDITION_SETS: dict[str, tuple[Condition, ...]] = {
         *(crosshead(23, v) for v in (10, 25, 65, 180, 500)),
         *(crosshead(t, v) for t in (-40, 0, 40, 60) for v in (10, 180, 500)),
     ),
+    # 15 curves for the diagnosis: the rate range at 23 °C, temperatures across the
+    # order-disorder transition (23-42 °C, paper §3.3) at 10 mm/min, two faster hot tests.
+    "diagnose": (
+        *(crosshead(23, v) for v in (10, 100, 60, 600, 6000, 30000)),
+        *(crosshead(t, 10) for t in (-40, 0, 30, 35, 40, 50, 60)),
+        crosshead(40, 500), crosshead(60, 500),
+    ),
 }
 
 

@@ -1,5 +1,6 @@
 """Quasi-static finite-strain tensile model of the half ASTM D1708 dog-bone (scikit-fem)."""
 
+import material  # noqa: F401 (first: names the Numba kernel cache)
 from fem_tensile.run import TensileCondition, TensileOptions, TensileResult, run_tensile
 from fem_tensile.solver import SolverOptions
 

@@ -86,7 +86,7 @@ _register(Extension(
     "transition of EMAA ionomers)",
     coefficients=(
         Coefficient("depth", 0.0, 0.0, 0.9, True, "fraction of strength lost across it"),
-        Coefficient("T_mid_K", 305.5, 290.0, 320.0, False, "middle of the transition, K"),
+        Coefficient("T_mid_K", 305.5, 290.0, 320.0, True, "middle of the transition, K"),
         Coefficient("width_K", 5.0, 1.0, 15.0, False, "half-width of the transition, K"),
     ),
 ))
@@ -101,7 +101,39 @@ _register(Extension(
     "47:5970 (two-process rate sensitivity of polymer yield)",
     coefficients=(
         Coefficient("C2", 0.0, 0.0, 1.0, True, "extra rate sensitivity above rate2"),
-        Coefficient("rate2_per_s", 1.0, 1e-3, 1e3, False, "onset rate of the second process"),
+        Coefficient("rate2_per_s", 1.0, 1e-3, 1e3, True, "onset rate of the second process"),
+    ),
+))
+
+_register(Extension(
+    name="yield_peak",
+    acts_on="flow_stress",
+    covariate="plastic_strain",
+    equation="A -> A * (1 + peak * exp(-eps_p / eps_soft)): a yield peak that softens to A "
+    "over a plastic strain of about eps_soft",
+    meaning="intrinsic strain softening after yield (a yield drop), from the breakdown of the "
+    "as-moulded structure; the paper saw no significant peak (§3.3), so a fit tests that",
+    reference="Boyce, Parks & Argon 1988, Mech. Mater. 7:15 (intrinsic softening of glassy "
+    "polymers); Hasan & Boyce 1995, Polym. Eng. Sci. 35:331",
+    coefficients=(
+        Coefficient("peak", 0.0, 0.0, 1.0, True, "relative height of the yield peak"),
+        Coefficient("eps_soft", 0.03, 0.005, 0.2, True, "plastic strain of the softening"),
+    ),
+))
+_register(Extension(
+    name="temperature_dependent_hardening",
+    acts_on="flow_stress",
+    covariate="temperature",
+    equation="B -> B * exp(-k_B * (T - T_ref_K)): strain hardening that weakens with "
+    "temperature, apart from the thermal factor on the whole flow stress",
+    meaning="the strain-hardening modulus of a polymer falls with temperature faster than its "
+    "yield stress (entanglement network relaxing), so one thermal factor on A + B eps^n "
+    "cannot fit both",
+    reference="van Melick, Govaert & Meijer 2003, Polymer 44:2493 (origin of strain "
+    "hardening in glassy polymers); Haward 1993, Macromolecules 26:5860",
+    coefficients=(
+        Coefficient("k_B", 0.0, -0.05, 0.1, True, "relative fall of B per kelvin [1/K]"),
+        Coefficient("T_ref_K", 296.15, 200.0, 400.0, False, "temperature where B is B, K"),
     ),
 ))
 
@@ -115,6 +147,10 @@ _T_MID = slot("continuous_transition", "T_mid_K")
 _WIDTH = slot("continuous_transition", "width_K")
 _C2 = slot("nonlinear_rate_sensitivity", "C2")
 _RATE2 = slot("nonlinear_rate_sensitivity", "rate2_per_s")
+_PEAK = slot("yield_peak", "peak")
+_EPS_SOFT = slot("yield_peak", "eps_soft")
+_K_B = slot("temperature_dependent_hardening", "k_B")
+_T_REF = slot("temperature_dependent_hardening", "T_ref_K")
 
 
 def defaults() -> np.ndarray:
@@ -138,12 +174,25 @@ def modulus_factor(p, rate):
 
 
 @njit(cache=True)
-def flow_stress_with_extensions(p, T, rate, h, dh, R, dR, theta_factor):
-    """Compose hardening h, rate factor R and thermal factor with every extension term.
+def flow_stress_with_extensions(p, eps_p, T, rate, h, dh, R, dR, theta_factor):
+    """Compose hardening h = A + B eps_p^n, rate factor R and thermal factor with every
+    extension term.
 
     Returns the flow stress and its derivatives with respect to plastic strain and plastic
     strain rate.
     """
+    k_B = p[_K_B]
+    if k_B != 0.0:  # scales the B eps_p^n part only
+        A = p[layout.A]
+        f = np.exp(-k_B * (T - p[_T_REF]))
+        h = A + (h - A) * f
+        dh *= f
+    peak = p[_PEAK]
+    if peak != 0.0:  # adds A * peak * exp(-eps_p / eps_soft)
+        A = p[layout.A]
+        decay = peak * np.exp(-max(eps_p, 0.0) / p[_EPS_SOFT])
+        h += A * decay
+        dh -= A * decay / p[_EPS_SOFT]
     C2 = p[_C2]
     if C2 != 0.0:
         rate2 = p[_RATE2]

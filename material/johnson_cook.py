@@ -66,4 +66,4 @@ def flow_stress(p, eps_p, rate, T):
     """
     h, dh = hardening(p, eps_p)
     R, dR = rate_factor(p, rate)
-    return flow_stress_with_extensions(p, T, rate, h, dh, R, dR, thermal_factor(p, T))
+    return flow_stress_with_extensions(p, eps_p, T, rate, h, dh, R, dR, thermal_factor(p, T))

@@ -37,7 +37,7 @@ class PointCurve:
     time_s: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)  # nogil: fits evaluate curves on parallel threads
 def _uniaxial_path(p, strain, dt, T0, mode, hist_strain, hist_T):
     n = strain.size
     stress = np.zeros(n)

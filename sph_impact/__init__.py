@@ -8,6 +8,7 @@ Public API (what calibration/cli.py calls):
   returns the result dict; :class:`SimulationFaultError` when a fault stops the run).
 """
 
+import material  # noqa: F401 (first: names the Numba kernel cache)
 from sph_impact.case import ImpactCase, load_case, paper_test_case, taylor_case
 from sph_impact.run import SimulationFaultError, run_case
 

@@ -68,7 +68,7 @@ def _write(tmp_path, text: str):
     (lambda t: t.replace("n = 2.0875\n", ""), "johnson_cook.n: missing"),
     (lambda t: t.replace("T_K = [296.0, 313.0, 333.0]", "T_K = [296.0, 290.0, 333.0]"),
      "strictly increasing"),
-    (lambda t: t + "\n[extensions.yield_peak]\ndepth = 0.1\n", "extensions.yield_peak: expected"),
+    (lambda t: t + "\n[extensions.yield_drop]\ndepth = 0.1\n", "extensions.yield_drop: expected"),
     (lambda t: t + "\n[extensions.continuous_transition]\ndepth = 2.0\n",
      "extensions.continuous_transition.depth: expected a number in [0.0, 0.9]"),
     (lambda t: t.replace("C = 0.1367", "C = 'x'"), "expected numbers"),
@@ -119,6 +119,32 @@ def test_rate_dependent_modulus_follows_its_equation(table7) -> None:
     K, G, _ = moduli(mat.packed(), 296.0, 1.0)
     assert G == pytest.approx(219.396e6 * (1 + 0.04 * math.log(1 / 0.00776)) / 2.8, rel=1e-13)
     assert moduli(mat.packed(), 296.0, 0.001)[1] == pytest.approx(219.396e6 / 2.8, rel=1e-14)
+
+
+def test_yield_peak_follows_its_equation(table7) -> None:
+    mat = table7.with_extension("yield_peak", peak=0.2, eps_soft=0.04)
+    A, B, n = 16.5237e6, 38.7692e6, 2.0875
+    for eps in (0.0, 0.04, 0.5):
+        expected = A * (1 + 0.2 * math.exp(-eps / 0.04)) + B * eps**n
+        sigma, slope, _ = flow_stress(mat.packed(), eps, 0.0, 296.0)
+        assert sigma == pytest.approx(expected, rel=1e-13)
+    # the slope is the derivative of that equation (central differences)
+    h = 1e-7
+    fd = (flow_stress(mat.packed(), 0.05 + h, 0.0, 296.0)[0]
+          - flow_stress(mat.packed(), 0.05 - h, 0.0, 296.0)[0]) / (2 * h)
+    assert flow_stress(mat.packed(), 0.05, 0.0, 296.0)[1] == pytest.approx(fd, rel=1e-6)
+
+
+def test_temperature_dependent_hardening_follows_its_equation(table7) -> None:
+    mat = table7.with_extension("temperature_dependent_hardening", k_B=0.02)
+    A, B, n = 16.5237e6, 38.7692e6, 2.0875
+    for T in (233.15, 296.15, 300.0):  # below theta_trans: no thermal factor
+        expected = A + B * math.exp(-0.02 * (T - 296.15)) * 0.4**n
+        assert flow_stress(mat.packed(), 0.4, 0.0, T)[0] == pytest.approx(expected, rel=1e-13)
+    h = 1e-7
+    fd = (flow_stress(mat.packed(), 0.4 + h, 0.0, 250.0)[0]
+          - flow_stress(mat.packed(), 0.4 - h, 0.0, 250.0)[0]) / (2 * h)
+    assert flow_stress(mat.packed(), 0.4, 0.0, 250.0)[1] == pytest.approx(fd, rel=1e-6)
 
 
 def test_every_extension_documents_equation_reference_and_covariate() -> None:

@@ -45,12 +45,14 @@ def _sym_tangent(D):
 
 
 @pytest.mark.parametrize("case", ["elastic", "plastic_slow", "plastic_fast",
-                                  "plastic_rate_modulus"])
+                                  "plastic_rate_modulus", "plastic_yield_peak"])
 def test_consistent_tangent_equals_central_differences(table7: Material, case: str) -> None:
     mat = table7
     rate, T = (0.001, 296.0) if case == "plastic_slow" else (5.0, 300.0)
     if case == "plastic_rate_modulus":
         mat = table7.with_extension("rate_dependent_modulus", k_E=0.05)
+    if case == "plastic_yield_peak":  # softening: a negative slope in the return
+        mat = table7.with_extension("yield_peak", peak=0.3, eps_soft=0.2)
     p, eps_e, eps_p, deps, dt, T = _uniaxial_plastic_state(mat, rate, T)
     if case == "elastic":
         eps_e = eps_e * 0.1

@@ -1,0 +1,280 @@
+"""Diagnosis: what Johnson–Cook gets wrong in a tensile dataset, which extension explains it,
+and how much that gains on curves the fit did not see.
+
+Procedure (documented for the user in docs/diagnose.md):
+
+1. Baseline: Johnson–Cook (A, B, n, C, m, theta_trans) fitted jointly to all curves with the
+   material-point model (``point_fit``), weighted by each point's noise.
+2. Held-out error: the conditions (temperature, rate) are dealt round-robin into ``folds``
+   groups; each group's curves are predicted by a fit to the others (warm-started from the
+   fit to all). Held-out RMSE [MPa] pools every point once. ``folds = 0`` leaves one
+   condition out at a time.
+3. Forward selection: each candidate of ``material.extensions.REGISTRY`` not yet in the model
+   is added and refitted. A candidate qualifies when its drop in chi-square is significant
+   (likelihood ratio, chi-square with as many degrees of freedom as it adds coefficients, at
+   ALPHA shared among the candidates: Bonferroni), when it lowers the Bayesian information
+   criterion (drop > k ln N), and when it lowers the held-out RMSE. The qualifying candidate
+   with the lowest held-out RMSE joins; the round repeats until none qualifies. So the
+   fewest terms that explain the data are kept, two effects are found when two are present,
+   and pure noise gives no finding.
+4. What remains: the residual structure tests (``residuals.structure``) on the final model;
+   a covariate still significant at ALPHA (Bonferroni over the covariates) becomes an
+   ``unexplained`` finding with that covariate.
+
+Each finding's ``gain`` is, as data-format §4 defines it, the held-out RMSE of the baseline
+over that of Johnson–Cook with that finding's extension alone; ``marginal_gain`` is the gain
+of adding it to the findings selected before it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.stats import chi2 as chi2_dist
+
+from calibration.diagnosis_text import explain, model_of
+from calibration.errors import InputError
+from calibration.point_fit import ModelSpec, PointFit, PointModel
+from calibration.residuals import COVARIATES, Structure, structure
+from calibration.tensile_data import TensileDataset
+from material import extensions
+from material.params import Material
+
+ALPHA = 1e-3  # family-wise false-finding rate of each test
+DEFAULT_FOLDS = 5
+# A fold starts at the fit to all curves, a few steps from its own optimum, and its values
+# only need to predict the held-out curves to well below the noise: 1e-5 on the cost.
+FOLD_MAX_NFEV = 20
+# Fits to all curves: 1e-6 relative on the chi-square is 0.003 of a 3000-point dataset, far
+# below the likelihood-ratio threshold (about 14), and a third of the cost of 1e-10.
+FIT_TOL = 1e-6
+FOLD_TOL = 1e-5
+
+
+@dataclass
+class Evaluated:
+    """A model fitted to all curves, with its held-out predictions."""
+
+    fit: PointFit
+    rmse_MPa: float  # noqa: N815
+    per_curve_rmse_MPa: list[float]  # noqa: N815
+    heldout_rmse_MPa: float | None = None  # noqa: N815
+    heldout_MPa: list[np.ndarray] = field(default_factory=list)  # noqa: N815
+    model_MPa: list[np.ndarray] = field(default_factory=list)  # noqa: N815
+    eps_p: list[np.ndarray] = field(default_factory=list)
+    structure: dict[str, Structure] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Finding:
+    effect: str
+    covariate: str
+    evaluated: Evaluated | None  # JC + this extension alone (None when unexplained)
+    gain: float
+    marginal_gain: float
+    p_value: float
+    structure: Structure | None = None
+
+
+@dataclass
+class Diagnosis:
+    dataset: str
+    curves: tuple
+    baseline: Evaluated
+    extended: Evaluated
+    findings: list[Finding]
+    folds: list[list[int]]
+    log: list[dict]
+
+
+def condition_folds(curves: Sequence, folds: int) -> list[list[int]]:
+    """Curve indices per fold: conditions (temperature within 1 °C, rate within 5 %) sorted
+    by (temperature, rate) and dealt round-robin, so that each fold spans the range."""
+    conditions: list[tuple[float, float]] = []
+    label = []
+    for c in curves:
+        for j, (t, r) in enumerate(conditions):
+            if abs(c.temperature_C - t) <= 1.0 and abs(c.strain_rate_per_s - r) <= 0.05 * r:
+                label.append(j)
+                break
+        else:
+            conditions.append((c.temperature_C, c.strain_rate_per_s))
+            label.append(len(conditions) - 1)
+    if len(conditions) < 2:
+        raise InputError("diagnose: expected curves at two or more test conditions, to hold "
+                         "one out, got one")
+    order = sorted(range(len(conditions)), key=lambda j: conditions[j])
+    k = len(conditions) if folds == 0 else min(folds, len(conditions))
+    group = {j: rank % k for rank, j in enumerate(order)}
+    return [[i for i, j in enumerate(label) if group[j] == f] for f in range(k)]
+
+
+class Diagnoser:
+    """Fits, held-out predictions and the selection of one diagnosis."""
+
+    def __init__(self, dataset: TensileDataset, base: Material, folds: int = DEFAULT_FOLDS,
+                 progress: Callable[[str], None] | None = None, threads: int | None = None):
+        for c in dataset.curves:
+            if c.measure != "true":
+                raise InputError(
+                    f"diagnose: curve {c.curve_id!r} has measure {c.measure!r}: expected "
+                    "'true' (the material-point baseline); the FE-in-the-loop baseline for "
+                    "engineering curves is not built yet", file=str(dataset.root))
+        self.dataset, self.base = dataset, base
+        self.model = PointModel(dataset.curves, threads)
+        self.folds = condition_folds(dataset.curves, folds)
+        self.progress = progress or (lambda _: None)
+        self.log: list[dict] = []
+        self.n_points = sum(c.strain.size for c in dataset.curves)
+
+    def evaluate(self, spec: ModelSpec, x0: np.ndarray | None = None) -> Evaluated:
+        fit = self.model.fit(spec, self.base, x0=x0, tol=FIT_TOL)
+        out = self.model.run(fit.material, range(len(self.dataset.curves)))
+        model = [s for s, _ in out]
+        eps_p = [e for _, e in out]
+        res = [m - c.stress_MPa for m, c in zip(model, self.dataset.curves, strict=True)]
+        z = [r / s for r, s in zip(res, self.model.sigma, strict=True)]
+        ev = Evaluated(fit, _rms(res), [_rms([r]) for r in res], model_MPa=model,
+                       eps_p=eps_p, structure=structure(self.dataset.curves, z, eps_p))
+        self.log.append({"event": "fit", "model": spec.name, "chi2": round(fit.chi2, 3),
+                         "rmse_MPa": round(ev.rmse_MPa, 5), "nfev": fit.nfev,
+                         "values": fit.values})
+        self.progress(f"fit {spec.name}: rmse {ev.rmse_MPa:.4f} MPa, chi2/N "
+                      f"{fit.chi2 / fit.n_points:.3f}")
+        return ev
+
+    def heldout(self, ev: Evaluated) -> Evaluated:
+        """Held-out predictions of every curve (once), and their pooled RMSE."""
+        if ev.heldout_rmse_MPa is not None:
+            return ev
+        n = len(self.dataset.curves)
+        predicted: list[np.ndarray | None] = [None] * n
+        for fold in self.folds:
+            train = [i for i in range(n) if i not in fold]
+            fit = self.model.fit(ev.fit.spec, self.base, train, x0=ev.fit.x,
+                                 max_nfev=FOLD_MAX_NFEV, tol=FOLD_TOL)
+            for i, (s, _) in zip(fold, self.model.run(fit.material, fold), strict=True):
+                predicted[i] = s - self.dataset.curves[i].stress_MPa
+        ev.heldout_MPa = predicted  # type: ignore[assignment]
+        ev.heldout_rmse_MPa = _rms(predicted)  # type: ignore[arg-type]
+        self.log.append({"event": "heldout", "model": ev.fit.spec.name,
+                         "heldout_rmse_MPa": round(ev.heldout_rmse_MPa, 5)})
+        self.progress(f"held out {ev.fit.spec.name}: rmse {ev.heldout_rmse_MPa:.4f} MPa")
+        return ev
+
+    def extend(self, current: Evaluated, name: str) -> Evaluated:
+        """``current`` plus extension ``name``, warm-started from current's values."""
+        spec = current.fit.spec.with_extension(name)
+        known = current.fit.values
+        start = spec.start(self.base)
+        x0 = np.array([known.get(k, s) for k, s in zip(spec.keys(), start, strict=True)])
+        return self.evaluate(spec, x0)
+
+    def likelihood_ratio(self, smaller: Evaluated, larger: Evaluated) -> tuple[float, bool]:
+        """p-value of the chi-square drop, and whether it lowers the BIC."""
+        k = len(larger.fit.x) - len(smaller.fit.x)
+        drop = smaller.fit.chi2 - larger.fit.chi2
+        p = float(chi2_dist.sf(max(drop, 0.0), k))
+        return p, drop > k * math.log(self.n_points)
+
+    def run(self) -> Diagnosis:
+        names = sorted(extensions.REGISTRY)
+        baseline = self.heldout(self.evaluate(ModelSpec()))
+        current, chosen = baseline, []
+        single: dict[str, Evaluated] = {}
+        p_values: dict[str, float] = {}
+        marginal: dict[str, float] = {}
+        while len(chosen) < len(names):
+            trials = {n: self.extend(current, n) for n in names if n not in chosen}
+            if not chosen:
+                single.update(trials)
+            qualified = []
+            for name, ev in trials.items():
+                p, bic = self.likelihood_ratio(current, ev)
+                self.log.append({"event": "test", "model": ev.fit.spec.name, "against":
+                                 current.fit.spec.name, "p_value": p, "bic_lower": bic})
+                if p < ALPHA / len(names) and bic:
+                    self.heldout(ev)
+                    if ev.heldout_rmse_MPa < current.heldout_rmse_MPa:
+                        qualified.append(name)
+                        p_values[name] = p
+            if not qualified:
+                break
+            best = min(qualified, key=lambda n: trials[n].heldout_rmse_MPa)
+            chosen.append(best)
+            marginal[best] = current.heldout_rmse_MPa / trials[best].heldout_rmse_MPa
+            self.log.append({"event": "select", "effect": best,
+                             "marginal_gain": marginal[best]})
+            self.progress(f"selected {best} (marginal gain {marginal[best]:.2f})")
+            current = trials[best]
+        findings = []
+        for name in chosen:
+            alone = self.heldout(single[name])
+            findings.append(Finding(
+                name, extensions.REGISTRY[name].covariate, alone,
+                baseline.heldout_rmse_MPa / alone.heldout_rmse_MPa, marginal[name],
+                p_values[name]))
+        findings.extend(self.unexplained(current, baseline))
+        findings.sort(key=lambda f: -f.gain)
+        return Diagnosis(str(self.dataset.root), self.dataset.curves, baseline, current,
+                         findings, self.folds, self.log)
+
+    def unexplained(self, final: Evaluated, baseline: Evaluated) -> list[Finding]:
+        """A covariate along which the final model still leaves significant structure."""
+        # Significance by p-value; which covariate by the excess over noise in standard
+        # deviations of its chi-square, (chi2 - dof) / sqrt(2 dof): p-values of strong
+        # structure all underflow to 0 and cannot rank.
+        significant = [s for s in final.structure.values()
+                       if s.p_value < ALPHA / len(COVARIATES)]
+        if not significant:
+            return []
+        worst = max(significant, key=lambda s: (s.chi2 - s.dof) / math.sqrt(2 * s.dof))
+        self.log.append({"event": "unexplained", **worst.as_dict()})
+        return [Finding("unexplained", worst.covariate, None, 1.0, 1.0, worst.p_value,
+                        worst)]
+
+
+def _rms(arrays: Sequence[np.ndarray]) -> float:
+    flat = np.concatenate(list(arrays))
+    return float(np.sqrt(np.mean(flat**2)))
+
+
+def diagnose(dataset: TensileDataset, base: Material, folds: int = DEFAULT_FOLDS,
+             progress: Callable[[str], None] | None = None) -> Diagnosis:
+    """Run the whole diagnosis (module docstring) on a dataset of true curves."""
+    return Diagnoser(dataset, base, folds, progress).run()
+
+
+def to_json(d: Diagnosis) -> dict:
+    """diagnosis.json in the schema of data-format §4 (plus tests, folds and p-values)."""
+    def params(ev: Evaluated) -> dict[str, float]:
+        return dict(ev.fit.values)
+
+    base, ext = d.baseline, d.extended
+    return {
+        "dataset": d.dataset,
+        "baseline": {"model": "johnson_cook", "params": params(base),
+                     "rmse_MPa": base.rmse_MPa, "heldout_rmse_MPa": base.heldout_rmse_MPa,
+                     "per_curve": [{"curve_id": c.curve_id, "rmse_MPa": r}
+                                   for c, r in zip(d.curves, base.per_curve_rmse_MPa,
+                                                   strict=True)],
+                     "residual_structure": [s.as_dict() for s in base.structure.values()]},
+        "findings": [
+            {"effect": f.effect, "covariate": f.covariate,
+             "explanation": explain(d, f),
+             "params": ({k: v for k, v in model_of(d, f).values.items()
+                         if k.startswith(f.effect + ".")} if f.evaluated else {}),
+             "heldout_rmse_MPa": {"baseline": base.heldout_rmse_MPa,
+                                  "extended": (f.evaluated.heldout_rmse_MPa if f.evaluated
+                                               else ext.heldout_rmse_MPa)},
+             "gain": f.gain, "marginal_gain": f.marginal_gain, "p_value": f.p_value}
+            for f in d.findings],
+        "extended": {"model": ext.fit.spec.name, "params": params(ext),
+                     "rmse_MPa": ext.rmse_MPa, "heldout_rmse_MPa": ext.heldout_rmse_MPa,
+                     "residual_structure": [s.as_dict() for s in ext.structure.values()]},
+        "method": {"folds": [[d.curves[i].curve_id for i in f] for f in d.folds],
+                   "alpha": ALPHA, "candidates": sorted(extensions.REGISTRY)},
+    }

@@ -1,0 +1,110 @@
+"""Write a diagnosis: DIR/diagnosis.json (data-format §4), DIR/report.md, one figure per
+finding, DIR/log.jsonl (every fit, held-out run and test)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from calibration import figures
+from calibration.diagnose import ALPHA, Diagnosis, Evaluated, Finding, to_json
+from calibration.diagnosis_text import cause, effect_numbers, explain, model_of, where, worst_curves
+from calibration.point_fit import noise_scale_MPa
+from calibration.tensile_data import atomic_write_text
+from material import extensions
+
+
+def _values_table(fit, keys=None) -> str:
+    rows = ["| value | fitted |", "|---|---|"]
+    for k, v in fit.values.items():
+        if keys is None or k in keys:
+            rows.append(f"| {k} | {v:.6g} |")
+    return "\n".join(rows)
+
+
+def _structure_table(ev: Evaluated) -> str:
+    rows = ["| covariate | chi2 | cells | p-value |", "|---|---|---|---|"]
+    for s in ev.structure.values():
+        rows.append(f"| {s.covariate} | {s.chi2:.1f} | {s.dof} | {s.p_value:.2e} |")
+    return "\n".join(rows)
+
+
+def _finding_section(d: Diagnosis, k: int, f: Finding, figure: str) -> str:
+    base = d.baseline.heldout_rmse_MPa
+    if f.evaluated is None:
+        return (f"### {k}. unexplained structure along {f.covariate}\n\n{explain(d, f)}\n\n"
+                f"Held-out RMSE of the final model: {d.extended.heldout_rmse_MPa:.4f} MPa "
+                f"(baseline {base:.4f} MPa).\n\n![{f.covariate}]({figure})\n")
+    ext = extensions.REGISTRY[f.effect]
+    fit = model_of(d, f)
+    coefs = [k2 for k2 in fit.values if k2.startswith(f.effect + ".")]
+    return "\n".join([
+        f"### {k}. {f.effect} (covariate: {f.covariate})", "",
+        f"**What the baseline gets wrong.** {where(d, f)}", "",
+        f"**Physical cause.** {cause(f)} ({ext.reference}).", "",
+        f"**Extended model.** `{ext.equation}`, fitted with A, B, n, C, m, theta_trans "
+        f"in `{fit.spec.name}`: {effect_numbers(d, f)}", "", _values_table(fit, coefs), "",
+        f"**Gain on curves the fit did not see.** Held-out RMSE {base:.4f} MPa (baseline) -> "
+        f"{f.evaluated.heldout_rmse_MPa:.4f} MPa with this extension alone: gain "
+        f"{f.gain:.2f}; added to the findings before it, gain {f.marginal_gain:.2f}. "
+        f"Likelihood-ratio p-value {f.p_value:.1e} (threshold "
+        f"{ALPHA / len(extensions.REGISTRY):.0e}).",
+        "", f"![{f.effect}]({figure})", ""])
+
+
+def report_markdown(d: Diagnosis, figure_names: list[str], comment: str) -> str:
+    base, final = d.baseline, d.extended
+    noise = np.concatenate([noise_scale_MPa(c) for c in d.curves])
+    lines = [
+        f"# Diagnosis of {d.dataset}", "",
+        f"{len(d.curves)} curves; {comment or 'no comment line in the manifest'}.", "",
+        "## Baseline: Johnson–Cook fitted to all curves", "",
+        f"In-sample RMSE {base.rmse_MPa:.4f} MPa; held-out RMSE {base.heldout_rmse_MPa:.4f} "
+        f"MPa ({len(d.folds)} folds over test conditions); noise estimated from the data: "
+        f"{np.sqrt(np.mean(noise**2)):.4f} MPa rms.", "",
+        _values_table(base.fit), "",
+        "Residual structure of the baseline (standardized residuals; chi-square per cell, "
+        "data-format §4 covariates):", "", _structure_table(base), "",
+        "## Findings", "",
+    ]
+    if not d.findings:
+        lines += ["No finding. No candidate extension lowers the chi-square significantly "
+                  f"(likelihood ratio at {ALPHA:g} over the candidates, and the BIC) while "
+                  "lowering the held-out error, and the baseline's residuals show no "
+                  "structure beyond the noise along any covariate: Johnson–Cook describes "
+                  "these data to within their noise.", ""]
+    for k, (f, fig) in enumerate(zip(d.findings, figure_names, strict=True), start=1):
+        lines.append(_finding_section(d, k, f, fig))
+    if any(f.evaluated is not None for f in d.findings):
+        lines += ["## Final model", "",
+                  f"`{final.fit.spec.name}`: in-sample RMSE {final.rmse_MPa:.4f} MPa, held-out "
+                  f"RMSE {final.heldout_rmse_MPa:.4f} MPa (gain "
+                  f"{base.heldout_rmse_MPa / final.heldout_rmse_MPa:.2f} over the baseline).",
+                  "", _values_table(final.fit), "", "What it leaves:", "",
+                  _structure_table(final), ""]
+    lines += ["## Method", "",
+              "Material-point model of data-format §2; least squares weighted by each point's "
+              "noise (estimated from second differences of the data); forward selection over "
+              f"the candidates {', '.join(sorted(extensions.REGISTRY))} by likelihood ratio, "
+              "BIC and held-out RMSE; `gain` = held-out RMSE of the baseline / held-out RMSE "
+              "with the finding's extension. Details: docs/diagnose.md.", "",
+              "Folds: " + "; ".join(", ".join(d.curves[i].curve_id for i in fold)
+                                    for fold in d.folds), ""]
+    return "\n".join(lines)
+
+
+def write_diagnosis(d: Diagnosis, out: Path, comment: str = "") -> list[Path]:
+    """All outputs into ``out``; returns the paths written."""
+    out.mkdir(parents=True, exist_ok=True)
+    names = []
+    for k, f in enumerate(d.findings, start=1):
+        name = f"finding_{k}_{f.effect}.png"
+        figures.finding(d, f, worst_curves(d, f, 3), out / name)
+        names.append(name)
+    atomic_write_text(out / "diagnosis.json", json.dumps(to_json(d), indent=2) + "\n")
+    atomic_write_text(out / "report.md", report_markdown(d, names, comment))
+    atomic_write_text(out / "log.jsonl", "".join(json.dumps(e) + "\n" for e in d.log))
+    return [out / "diagnosis.json", out / "report.md", out / "log.jsonl",
+            *(out / n for n in names)]

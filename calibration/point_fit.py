@@ -1,0 +1,202 @@
+"""Joint least squares of Johnson–Cook, with or without extensions, on material-point curves.
+
+All free parameters are fitted to all given curves at once, with the material-point model of
+data-format §2 (:func:`material.point.uniaxial_curve`) as the fitting function, each residual
+divided by the noise of its point (:func:`noise_scale_MPa`), so the sum of squares is a
+chi-square that the diagnosis can test with. Curves are evaluated on parallel threads (the
+Numba kernel releases the GIL).
+
+Free Johnson–Cook values: A, B, n, C, m, theta_trans. E(T), nu, theta_melt and eps0 come from
+the base parameter set (the paper took E from its tests and eps0 from the slowest speed).
+Units: MPa at the edges (values, residuals), Pa inside the material.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from calibration.stage1 import KELVIN, MAX_STEP, jc_values, with_values
+from calibration.tensile_data import TensileCurve
+from material import extensions
+from material.params import MPA, Material
+from material.point import uniaxial_curve
+
+JC_FREE = ("A_MPa", "B_MPa", "n", "C", "m", "theta_trans_K")
+JC_BOUNDS = {"A_MPa": (0.1, 1e3), "B_MPa": (0.0, 1e4), "n": (0.05, 20.0), "C": (0.0, 5.0),
+             "m": (0.01, 20.0), "theta_trans_K": (200.0, None)}  # None: theta_melt - 1 K
+NOISE_FLOOR = 0.1  # relative noise is taken on at least 10 % of the curve's peak stress
+
+
+def noise_scale_MPa(curve: TensileCurve) -> np.ndarray:
+    """Standard deviation of each point's noise [MPa], estimated from the data alone.
+
+    Model: relative noise s * |stress| (floored at NOISE_FLOOR of the peak, so the first
+    elastic points are not weighted without bound). s comes from second differences, which
+    cancel a smooth curve and leave 6 s^2 of white noise; the median absolute deviation
+    ignores the few points at the yield kink. An estimate from 200 points is good to ~8 %.
+    """
+    y = np.asarray(curve.stress_MPa, float)
+    scale = np.maximum(np.abs(y), NOISE_FLOOR * np.abs(y).max())
+    second = np.diff(y, 2) / scale[1:-1]
+    s = 1.4826 * float(np.median(np.abs(second - np.median(second)))) / math.sqrt(6.0)
+    return np.maximum(s, 1e-6) * scale  # 1e-6: noise-free data still get finite weights
+
+
+@dataclass(frozen=True)
+class CurvePath:
+    """A curve's model path: its strains cut into steps of at most MAX_STEP."""
+
+    curve: TensileCurve
+    path: np.ndarray
+    at: np.ndarray  # index into the path of each (unique) data strain
+    index: np.ndarray  # data point -> unique strain
+
+    @classmethod
+    def of(cls, curve: TensileCurve, max_step: float = MAX_STEP) -> CurvePath:
+        strain, index = np.unique(curve.strain, return_inverse=True)
+        if strain[0] > 0.0:
+            strain, index = np.concatenate([[0.0], strain]), index + 1
+        cuts = np.maximum(1, np.ceil(np.diff(strain) / max_step - 1e-9).astype(int))
+        pieces = [np.linspace(a, b, k + 1)[:-1]
+                  for a, b, k in zip(strain[:-1], strain[1:], cuts, strict=True)]
+        return cls(curve, np.concatenate([*pieces, strain[-1:]]),
+                   np.concatenate([[0], np.cumsum(cuts)]), index)
+
+    def run(self, material: Material) -> tuple[np.ndarray, np.ndarray]:
+        """Model Cauchy stress [MPa] and plastic strain at the curve's points."""
+        c = self.curve
+        thermal, history = "isothermal", None
+        if c.temperature_history_C is not None:
+            thermal, history = "prescribed", (c.strain, c.temperature_history_C + KELVIN)
+        res = uniaxial_curve(material, c.temperature_C + KELVIN, c.strain_rate_per_s,
+                             self.path, thermal, history)
+        pick = self.at[self.index]
+        return res.stress_Pa[pick] / MPA, res.plastic_strain[pick]
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """Johnson–Cook plus a set of extensions (their coefficients marked free are fitted)."""
+
+    extensions: tuple[str, ...] = ()
+
+    @property
+    def name(self) -> str:
+        return "+".join(("johnson_cook", *self.extensions))
+
+    def with_extension(self, name: str) -> ModelSpec:
+        return ModelSpec(tuple(sorted((*self.extensions, name))))
+
+    def keys(self) -> tuple[str, ...]:
+        ext = (f"{e}.{c.name}" for e in self.extensions
+               for c in extensions.REGISTRY[e].coefficients if c.free)
+        return (*JC_FREE, *ext)
+
+    def bounds(self, base: Material) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = [], []
+        for key in self.keys():
+            if key in JC_BOUNDS:
+                a, b = JC_BOUNDS[key]
+                b = base.johnson_cook.theta_melt_K - 1.0 if b is None else b
+            else:
+                ext, coef = key.split(".")
+                c = next(c for c in extensions.REGISTRY[ext].coefficients if c.name == coef)
+                a, b = c.lower, c.upper
+            lo.append(a)
+            hi.append(b)
+        return np.array(lo), np.array(hi)
+
+    def start(self, base: Material) -> np.ndarray:
+        """Initial values: the base set's Johnson–Cook values; for an extension, its default,
+        or a small step off zero for the leading coefficient (zero is a saddle of some)."""
+        jc = jc_values(base)
+        out = []
+        for key in self.keys():
+            if key in jc:
+                out.append(jc[key])
+                continue
+            ext, coef = key.split(".")
+            spec = extensions.REGISTRY[ext]
+            c = next(c for c in spec.coefficients if c.name == coef)
+            value = base.extensions.get(ext, {}).get(coef, c.default)
+            if c is spec.leading and value == 0.0:
+                value = 0.02 * (c.upper - c.lower) if c.lower >= 0 else 0.01 * c.upper
+            out.append(value)
+        lo, hi = self.bounds(base)
+        return np.clip(np.array(out, float), lo, hi)
+
+    def material(self, base: Material, x: Sequence[float]) -> Material:
+        values = dict(zip(self.keys(), map(float, x), strict=True))
+        mat = with_values(base, {k: v for k, v in values.items() if k in JC_BOUNDS})
+        for ext in self.extensions:
+            coefs = {k.split(".")[1]: v for k, v in values.items() if k.startswith(ext + ".")}
+            mat = mat.with_extension(ext, **coefs)
+        return dataclasses.replace(mat, name=f"{base.name}:{self.name}")
+
+
+@dataclass(frozen=True)
+class PointFit:
+    """A fitted model: its values (keys of ModelSpec.keys), the material, and chi-square."""
+
+    spec: ModelSpec
+    x: np.ndarray
+    material: Material
+    chi2: float
+    n_points: int
+    nfev: int
+
+    @property
+    def values(self) -> dict[str, float]:
+        return dict(zip(self.spec.keys(), map(float, self.x), strict=True))
+
+
+class PointModel:
+    """The curves of a dataset, their paths and noise, and a thread pool to run them on."""
+
+    def __init__(self, curves: Sequence[TensileCurve], threads: int | None = None):
+        self.curves = tuple(curves)
+        self.paths = [CurvePath.of(c) for c in self.curves]
+        self.sigma = [noise_scale_MPa(c) for c in self.curves]
+        self.threads = threads or os.cpu_count() or 1
+        self.pool = ThreadPoolExecutor(max_workers=self.threads)
+        self.evaluations = 0
+
+    def run(self, material: Material, which: Sequence[int]) -> list[tuple[np.ndarray,
+                                                                          np.ndarray]]:
+        """(stress [MPa], plastic strain) of each curve in ``which``."""
+        self.evaluations += len(which)
+        return list(self.pool.map(lambda i: self.paths[i].run(material), which))
+
+    def weighted_residuals(self, material: Material, which: Sequence[int]) -> np.ndarray:
+        out = self.run(material, which)
+        return np.concatenate([(s - self.curves[i].stress_MPa) / self.sigma[i]
+                               for i, (s, _) in zip(which, out, strict=True)])
+
+    def fit(self, spec: ModelSpec, base: Material, which: Sequence[int] | None = None,
+            x0: np.ndarray | None = None, max_nfev: int | None = None,
+            tol: float = 1e-8) -> PointFit:
+        """Least squares of ``spec`` on the curves ``which`` (default all), from x0; tol is
+        scipy's ftol and xtol (relative change of the cost and of the values)."""
+        which = list(range(len(self.curves))) if which is None else list(which)
+        lo, hi = spec.bounds(base)
+        start = spec.start(base) if x0 is None else np.clip(x0, lo, hi)
+
+        def fun(x: np.ndarray) -> np.ndarray:
+            return self.weighted_residuals(spec.material(base, x), which)
+
+        # diff_step 1e-6: the return map converges to ~1e-12, so forward differences of
+        # 1e-6 keep six good digits; trf with x_scale='jac' copes with unidentified values
+        # (m and theta_trans when no curve is above theta_trans: their columns vanish).
+        res = least_squares(fun, start, bounds=(lo, hi), x_scale="jac", diff_step=1e-6,
+                            xtol=tol, ftol=tol, gtol=tol, max_nfev=max_nfev)
+        mat = spec.material(base, res.x)
+        return PointFit(spec, res.x, mat, float(res.fun @ res.fun), int(res.fun.size),
+                        int(res.nfev))

@@ -1,0 +1,193 @@
+"""Diagnosis: residual statistics, the joint fit, folds, and hidden effects found blind.
+
+The hidden-effect tests make SYNTHETIC material-point data with `calibration.synth` (the API
+of `ionoheal synth`), with the effect's magnitude and the noise seed drawn at random within
+the physical ranges below, run the diagnosis without telling it the effect, and check the
+name of the first finding and its gain. The draws are reproducible: they come from
+IONOHEAL_DIAGNOSE_SEED (default 2026) and the case's name; set it to explore other draws.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from calibration.diagnose import condition_folds, diagnose
+from calibration.point_fit import ModelSpec, PointModel, noise_scale_MPa
+from calibration.residuals import structure
+from calibration.stage1 import with_values
+from calibration.synth import CONDITION_SETS, synthesize
+from calibration.tensile_data import TensileDataset
+from material import params
+
+MASTER_SEED = int(os.environ.get("IONOHEAL_DIAGNOSE_SEED", "2026"))
+
+
+def _dataset(material, seed: int, noise: float = 0.01) -> TensileDataset:
+    curves = synthesize(material, CONDITION_SETS["diagnose"], noise=noise, seed=seed)
+    return TensileDataset(Path("synthetic"), tuple(curves),
+                          "SYNTHETIC (tests/test_diagnose.py)")
+
+
+# ------------------------------------------------------------------ statistics and parts
+
+def test_noise_scale_recovers_the_synthetic_noise(table7) -> None:
+    curves = synthesize(table7, CONDITION_SETS["diagnose"], noise=0.01, seed=11)
+    rel = [float(np.median(noise_scale_MPa(c) / np.maximum(np.abs(c.stress_MPa),
+                                                           0.1 * c.stress_MPa.max())))
+           for c in curves]
+    # 200 points per curve: the MAD estimate scatters by about 8 % (1/sqrt(0.37 * 200))
+    assert np.mean(rel) == pytest.approx(0.01, rel=0.05)
+    assert max(abs(r / 0.01 - 1) for r in rel) < 0.3
+
+
+def test_structure_statistic_is_chi_square_on_noise_and_sees_a_trend(table7) -> None:
+    curves = synthesize(table7, CONDITION_SETS["diagnose"], noise=0.0, seed=0)
+    rng = np.random.default_rng(5)
+    eps_p = [np.maximum(c.strain - 0.08, 0.0) for c in curves]
+    p_values = {k: [] for k in ("strain_rate", "temperature", "plastic_strain",
+                                "elastic_strain")}
+    for _ in range(200):
+        z = [rng.standard_normal(c.strain.size) for c in curves]
+        for k, s in structure(curves, z, eps_p).items():
+            p_values[k].append(s.p_value)
+    for k, p in p_values.items():  # p-values of noise are uniform: 200 draws, 5 % band
+        assert 0.4 < np.mean(p) < 0.6, k
+        assert np.mean(np.array(p) < 0.05) < 0.1, k
+    # a residual of one noise standard deviation on the ~17 elastic points of each of the
+    # two fastest curves only (34 of 3015 points): the elastic-strain cells see it
+    fast = np.argsort([c.strain_rate_per_s for c in curves])[-2:]
+    z = [rng.standard_normal(c.strain.size) + (1.0 * (ep <= 0.002) if i in fast else 0.0)
+         for i, (c, ep) in enumerate(zip(curves, eps_p, strict=True))]
+    found = structure(curves, z, eps_p)
+    assert found["elastic_strain"].p_value < 1e-3
+    assert found["plastic_strain"].p_value > 1e-3
+
+
+def _jc_truth(material) -> dict[str, float]:
+    jc = material.johnson_cook
+    return {"A_MPa": jc.A_Pa / 1e6, "B_MPa": jc.B_Pa / 1e6, "n": jc.n, "C": jc.C,
+            "m": jc.m, "theta_trans_K": jc.theta_trans_K}
+
+
+def test_joint_fit_recovers_table7_from_noise_free_data(table7) -> None:
+    """From 2 % off, to round-off. (From Table 3, n = 2.93 against 2.09, the trust region
+    can stall a few 1e-4 away on noise-free data: the points that straddle the yield kink
+    make the cost non-smooth there. Noise hides that; see the next test.)"""
+    curves = synthesize(table7, CONDITION_SETS["diagnose"], noise=0.0, seed=0)
+    truth = _jc_truth(table7)
+    start = with_values(table7, {k: 1.02 * v for k, v in truth.items() if k != "theta_trans_K"})
+    fit = PointModel(curves).fit(ModelSpec(), start, tol=1e-10)
+    for key, value in truth.items():
+        assert fit.values[key] == pytest.approx(value, rel=1e-8), key
+
+
+def test_joint_fit_on_noisy_data_from_table3_values(table7) -> None:
+    # 1 % noise, 3015 points: measured worst 0.63 % (C), theta_trans within 0.01 K
+    curves = synthesize(table7, CONDITION_SETS["diagnose"], noise=0.01, seed=1)
+    fit = PointModel(curves).fit(ModelSpec(), params.load("table3"))
+    for key, value in _jc_truth(table7).items():
+        tol = 0.05 / value if key == "theta_trans_K" else 0.01
+        assert fit.values[key] == pytest.approx(value, rel=tol), key
+    assert fit.chi2 / fit.n_points == pytest.approx(1.0, abs=0.1)
+
+
+def test_folds_hold_each_condition_out_once_with_its_replicates(table7) -> None:
+    curves = synthesize(table7, CONDITION_SETS["diagnose"], noise=0.01, seed=1)
+    curves = curves + synthesize(table7, CONDITION_SETS["diagnose"][:2], noise=0.01, seed=2)
+    folds = condition_folds(curves, 5)
+    assert len(folds) == 5
+    assert sorted(i for f in folds for i in f) == list(range(len(curves)))
+    n = len(CONDITION_SETS["diagnose"])
+    for replicate in (n, n + 1):  # a replicate sits in the fold of its condition
+        original = replicate - n
+        assert any(original in f and replicate in f for f in folds)
+    assert len(condition_folds(curves, 0)) == n  # leave one condition out
+
+
+# ------------------------------------------------------------------ hidden effects, blind
+
+def _draw(case: str) -> np.random.Generator:
+    return np.random.default_rng([MASTER_SEED, zlib.crc32(case.encode())])
+
+
+# Physical ranges of each effect, at magnitudes a test would notice (gain >= 1.5):
+HIDDEN = {
+    # modulus rise of 13-40 % from 10 mm/min to 500 mm/s (polymers: 5-15 % per decade)
+    "rate_dependent_modulus": lambda r: {"k_E": r.uniform(0.02, 0.05)},
+    # 15-35 % of the strength lost across a transition centred at 27-37 °C (paper §3.3)
+    "continuous_transition": lambda r: {"depth": r.uniform(0.15, 0.35),
+                                        "T_mid_K": r.uniform(300.0, 310.0)},
+    # a second Eyring process adding 8-20 % per e-fold of rate above 0.3-3 1/s
+    "nonlinear_rate_sensitivity": lambda r: {"C2": r.uniform(0.08, 0.2),
+                                             "rate2_per_s": 10 ** r.uniform(-0.5, 0.5)},
+    # a yield drop of 20-30 % over a plastic strain of 0.02-0.04 (glassy polymers)
+    "yield_peak": lambda r: {"peak": r.uniform(0.2, 0.3), "eps_soft": r.uniform(0.02, 0.04)},
+    # hardening modulus falling 0.5-2 % per kelvin
+    "temperature_dependent_hardening": lambda r: {"k_B": r.uniform(0.005, 0.02)},
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("effect", sorted(HIDDEN))
+def test_a_hidden_effect_is_named_first_with_gain(table7, effect) -> None:
+    rng = _draw(effect)
+    coefs = HIDDEN[effect](rng)
+    data = _dataset(table7.with_extension(effect, **coefs), int(rng.integers(2**31)))
+    d = diagnose(data, table7)
+    assert d.findings, f"{effect} {coefs}: no finding"
+    first = d.findings[0]
+    assert first.effect == effect, (coefs, [(f.effect, f.gain) for f in d.findings])
+    assert first.gain >= 1.5, (coefs, first.gain)
+
+
+@pytest.mark.slow
+def test_two_hidden_effects_are_both_found(table7) -> None:
+    rng = _draw("pair")
+    rdm = HIDDEN["rate_dependent_modulus"](rng)
+    ct = HIDDEN["continuous_transition"](rng)
+    mat = (table7.with_extension("rate_dependent_modulus", **rdm)
+           .with_extension("continuous_transition", **ct))
+    d = diagnose(_dataset(mat, int(rng.integers(2**31))), table7)
+    names = [f.effect for f in d.findings]
+    assert set(names[:2]) == {"rate_dependent_modulus", "continuous_transition"}, (rdm, ct,
+                                                                                    names)
+    # Each effect alone explains only its part of the baseline's error, so the gain >= 1.5
+    # is asserted of the model with both (each finding's own gain was 1.40 and 1.2-1.3 on
+    # the default draw); each must still gain on its own.
+    gain = d.baseline.heldout_rmse_MPa / d.extended.heldout_rmse_MPa
+    assert gain >= 1.5, (rdm, ct, gain)
+    assert all(f.gain > 1.05 for f in d.findings[:2]), [(f.effect, f.gain) for f in d.findings]
+    assert d.extended.fit.spec.extensions == ("continuous_transition",
+                                              "rate_dependent_modulus")
+
+
+@pytest.mark.slow
+def test_pure_johnson_cook_with_noise_gives_no_finding_end_to_end(tmp_path) -> None:
+    """`ionoheal synth` then `ionoheal diagnose`, as a user would run them."""
+    seed = int(_draw("null").integers(2**31))
+    data, out = tmp_path / "data", tmp_path / "out"
+    run = [sys.executable, "-m", "calibration.cli"]
+    subprocess.run([*run, "synth", "--params", "table7", "--conditions", "diagnose",
+                    "--noise", "0.01", "--seed", str(seed), "--out", str(data)], check=True,
+                   capture_output=True)
+    done = subprocess.run([*run, "diagnose", str(data), "--out", str(out), "--quiet"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    result = json.loads((out / "diagnosis.json").read_text())
+    assert result["findings"] == [], [f["effect"] for f in result["findings"]]
+    assert result["extended"]["model"] == "johnson_cook"
+    base = result["baseline"]
+    assert {"model", "params", "rmse_MPa", "heldout_rmse_MPa", "per_curve"} <= set(base)
+    assert len(base["per_curve"]) == len(CONDITION_SETS["diagnose"])
+    # the baseline misses by the noise alone: 1 % of stresses of 5-70 MPa
+    assert base["heldout_rmse_MPa"] < 1.1 * base["rmse_MPa"]
+    assert "No finding" in (out / "report.md").read_text()
+    assert len((out / "log.jsonl").read_text().splitlines()) >= 6  # fits, held out, tests
