@@ -9,12 +9,13 @@ Procedure (documented for the user in docs/diagnose.md):
    groups; each group's curves are predicted by a fit to the others (warm-started from the
    fit to all). Held-out RMSE [MPa] pools every point once. ``folds = 0`` leaves one
    condition out at a time.
-3. Forward selection: each candidate of ``material.extensions.REGISTRY`` not yet in the model
+3. Forward selection: each candidate of ``calibration.candidates`` not yet in the model
    is added and refitted. A candidate qualifies when its drop in chi-square is significant
    (likelihood ratio, chi-square with as many degrees of freedom as it adds coefficients, at
    ALPHA shared among the candidates: Bonferroni), when it lowers the Bayesian information
-   criterion (drop > k ln N), and when it lowers the held-out RMSE. The qualifying candidate
-   with the lowest held-out RMSE joins; the round repeats until none qualifies. So the
+   criterion (drop > k ln N), and when it lowers the held-out RMSE (checked for the three
+   significant candidates with the largest drops). The qualifying candidate with the lowest
+   held-out RMSE joins; the round repeats until none qualifies. So the
    fewest terms that explain the data are kept, two effects are found when two are present,
    and pure noise gives no finding.
 4. What remains: the residual structure tests (``residuals.structure``) on the final model;
@@ -35,12 +36,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.stats import chi2 as chi2_dist
 
+from calibration.candidates import CANDIDATES
 from calibration.diagnosis_text import explain, model_of
 from calibration.errors import InputError
 from calibration.point_fit import ModelSpec, PointFit, PointModel
 from calibration.residuals import COVARIATES, Structure, structure
 from calibration.tensile_data import TensileDataset
-from material import extensions
 from material.params import Material
 
 ALPHA = 1e-3  # family-wise false-finding rate of each test
@@ -48,6 +49,7 @@ DEFAULT_FOLDS = 5
 # A fold starts at the fit to all curves, a few steps from its own optimum, and its values
 # only need to predict the held-out curves to well below the noise: 1e-5 on the cost.
 FOLD_MAX_NFEV = 20
+HELDOUT_TOP = 3
 # Fits to all curves: 1e-6 relative on the chi-square is 0.003 of a 3000-point dataset, far
 # below the likelihood-ratio threshold (about 14), and a third of the cost of 1e-10.
 FIT_TOL = 1e-6
@@ -132,7 +134,8 @@ class Diagnoser:
 
     def evaluate(self, spec: ModelSpec, x0: np.ndarray | None = None) -> Evaluated:
         fit = self.model.fit(spec, self.base, x0=x0, tol=FIT_TOL)
-        out = self.model.run(fit.material, range(len(self.dataset.curves)))
+        out = self.model.run(fit.material, range(len(self.dataset.curves)),
+                             fit.heating)
         model = [s for s, _ in out]
         eps_p = [e for _, e in out]
         res = [m - c.stress_MPa for m, c in zip(model, self.dataset.curves, strict=True)]
@@ -156,7 +159,8 @@ class Diagnoser:
             train = [i for i in range(n) if i not in fold]
             fit = self.model.fit(ev.fit.spec, self.base, train, x0=ev.fit.x,
                                  max_nfev=FOLD_MAX_NFEV, tol=FOLD_TOL)
-            for i, (s, _) in zip(fold, self.model.run(fit.material, fold), strict=True):
+            for i, (s, _) in zip(fold, self.model.run(fit.material, fold, fit.heating),
+                                 strict=True):
                 predicted[i] = s - self.dataset.curves[i].stress_MPa
         ev.heldout_MPa = predicted  # type: ignore[assignment]
         ev.heldout_rmse_MPa = _rms(predicted)  # type: ignore[arg-type]
@@ -181,7 +185,7 @@ class Diagnoser:
         return p, drop > k * math.log(self.n_points)
 
     def run(self) -> Diagnosis:
-        names = sorted(extensions.REGISTRY)
+        names = sorted(CANDIDATES)
         baseline = self.heldout(self.evaluate(ModelSpec()))
         current, chosen = baseline, []
         single: dict[str, Evaluated] = {}
@@ -191,16 +195,20 @@ class Diagnoser:
             trials = {n: self.extend(current, n) for n in names if n not in chosen}
             if not chosen:
                 single.update(trials)
-            qualified = []
+            significant = []
             for name, ev in trials.items():
                 p, bic = self.likelihood_ratio(current, ev)
                 self.log.append({"event": "test", "model": ev.fit.spec.name, "against":
                                  current.fit.spec.name, "p_value": p, "bic_lower": bic})
                 if p < ALPHA / len(names) and bic:
-                    self.heldout(ev)
-                    if ev.heldout_rmse_MPa < current.heldout_rmse_MPa:
-                        qualified.append(name)
-                        p_values[name] = p
+                    significant.append(name)
+                    p_values[name] = p
+            # Held out: the HELDOUT_TOP significant candidates with the largest chi-square
+            # drops (a badly misspecified baseline makes every extra term significant; the
+            # ones that explain least are not worth five fold fits each).
+            significant.sort(key=lambda n: trials[n].fit.chi2)
+            qualified = [n for n in significant[:HELDOUT_TOP]
+                         if self.heldout(trials[n]).heldout_rmse_MPa < current.heldout_rmse_MPa]
             if not qualified:
                 break
             best = min(qualified, key=lambda n: trials[n].heldout_rmse_MPa)
@@ -214,7 +222,7 @@ class Diagnoser:
         for name in chosen:
             alone = self.heldout(single[name])
             findings.append(Finding(
-                name, extensions.REGISTRY[name].covariate, alone,
+                name, CANDIDATES[name].covariate, alone,
                 baseline.heldout_rmse_MPa / alone.heldout_rmse_MPa, marginal[name],
                 p_values[name]))
         findings.extend(self.unexplained(current, baseline))
@@ -276,5 +284,5 @@ def to_json(d: Diagnosis) -> dict:
                      "rmse_MPa": ext.rmse_MPa, "heldout_rmse_MPa": ext.heldout_rmse_MPa,
                      "residual_structure": [s.as_dict() for s in ext.structure.values()]},
         "method": {"folds": [[d.curves[i].curve_id for i in f] for f in d.folds],
-                   "alpha": ALPHA, "candidates": sorted(extensions.REGISTRY)},
+                   "alpha": ALPHA, "candidates": sorted(CANDIDATES)},
     }

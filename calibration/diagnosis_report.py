@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 
 from calibration import figures
+from calibration.candidates import CANDIDATES
 from calibration.diagnose import ALPHA, Diagnosis, Evaluated, Finding, to_json
 from calibration.diagnosis_text import cause, effect_numbers, explain, model_of, where, worst_curves
 from calibration.point_fit import noise_scale_MPa
 from calibration.tensile_data import atomic_write_text
-from material import extensions
 
 
 def _values_table(fit, keys=None) -> str:
@@ -37,7 +37,7 @@ def _finding_section(d: Diagnosis, k: int, f: Finding, figure: str) -> str:
         return (f"### {k}. unexplained structure along {f.covariate}\n\n{explain(d, f)}\n\n"
                 f"Held-out RMSE of the final model: {d.extended.heldout_rmse_MPa:.4f} MPa "
                 f"(baseline {base:.4f} MPa).\n\n![{f.covariate}]({figure})\n")
-    ext = extensions.REGISTRY[f.effect]
+    ext = CANDIDATES[f.effect]
     fit = model_of(d, f)
     coefs = [k2 for k2 in fit.values if k2.startswith(f.effect + ".")]
     return "\n".join([
@@ -50,7 +50,7 @@ def _finding_section(d: Diagnosis, k: int, f: Finding, figure: str) -> str:
         f"{f.evaluated.heldout_rmse_MPa:.4f} MPa with this extension alone: gain "
         f"{f.gain:.2f}; added to the findings before it, gain {f.marginal_gain:.2f}. "
         f"Likelihood-ratio p-value {f.p_value:.1e} (threshold "
-        f"{ALPHA / len(extensions.REGISTRY):.0e}).",
+        f"{ALPHA / len(CANDIDATES):.0e}).",
         "", f"![{f.effect}]({figure})", ""])
 
 
@@ -87,7 +87,7 @@ def report_markdown(d: Diagnosis, figure_names: list[str], comment: str) -> str:
     lines += ["## Method", "",
               "Material-point model of data-format §2; least squares weighted by each point's "
               "noise (estimated from second differences of the data); forward selection over "
-              f"the candidates {', '.join(sorted(extensions.REGISTRY))} by likelihood ratio, "
+              f"the candidates {', '.join(sorted(CANDIDATES))} by likelihood ratio, "
               "BIC and held-out RMSE; `gain` = held-out RMSE of the baseline / held-out RMSE "
               "with the finding's extension. Details: docs/diagnose.md.", "",
               "Folds: " + "; ".join(", ".join(d.curves[i].curve_id for i in fold)

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from material import extensions
+from calibration.candidates import CANDIDATES, coefficient
 
 if TYPE_CHECKING:
     from calibration.diagnose import Diagnosis, Finding
@@ -36,7 +36,7 @@ def where(d: Diagnosis, f: Finding) -> str:
 
 def _coefficient(mat, ext: str, name: str) -> float:
     """An extension coefficient of ``mat``: its own value or the registry default."""
-    default = next(c.default for c in extensions.REGISTRY[ext].coefficients if c.name == name)
+    default = coefficient(ext, name).default
     return mat.extensions.get(ext, {}).get(name, default)
 
 
@@ -86,6 +86,13 @@ def effect_numbers(d: Diagnosis, f: Finding) -> str:
         return (f"Fitted k_B = {k:.4g} 1/K: the hardening coefficient B is "
                 f"{math.exp(-k * (lo - ref)):.2f}x its {ref:g} °C value at {lo:g} °C and "
                 f"{math.exp(-k * (hi - ref)):.2f}x at {hi:g} °C.")
+    if f.effect == "self_heating":
+        beta, rate_th = v["self_heating.beta"], v["self_heating.rate_th_per_s"]
+        slow = min(rates)
+        return (f"Fitted beta = {beta:.3g}, rate_th = {rate_th:.3g} 1/s: the fastest test "
+                f"({fast:.3g} 1/s) kept {beta / (1 + rate_th / fast):.2f} of its plastic work as "
+                f"heat and the slowest ({slow:.3g} 1/s) {beta / (1 + rate_th / slow):.2f} (the "
+                "paper's inelastic heat fraction is 0.9).")
     raise KeyError(f.effect)
 
 
@@ -96,10 +103,10 @@ def explain(d: Diagnosis, f: Finding) -> str:
         return (f"{where(d, f)} After the selected extensions the residuals still follow "
                 f"{s.covariate.replace('_', ' ')} (chi2 = {s.chi2:.1f} on {s.dof} cells, "
                 f"p = {s.p_value:.1e}), and none of the candidates "
-                f"({', '.join(sorted(extensions.REGISTRY))}) explains it.")
+                f"({', '.join(sorted(CANDIDATES))}) explains it.")
     return f"{where(d, f)} Cause: {cause(f)}. {effect_numbers(d, f)}"
 
 
 def cause(f: Finding) -> str:
-    meaning = extensions.REGISTRY[f.effect].meaning
+    meaning = CANDIDATES[f.effect].meaning
     return meaning[0].upper() + meaning[1:]

@@ -23,9 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from calibration.candidates import CANDIDATES, SELF_HEATING, coefficient
 from calibration.stage1 import KELVIN, MAX_STEP, jc_values, with_values
 from calibration.tensile_data import TensileCurve
-from material import extensions
 from material.params import MPA, Material
 from material.point import uniaxial_curve
 
@@ -70,10 +70,18 @@ class CurvePath:
         return cls(curve, np.concatenate([*pieces, strain[-1:]]),
                    np.concatenate([[0], np.cumsum(cuts)]), index)
 
-    def run(self, material: Material) -> tuple[np.ndarray, np.ndarray]:
-        """Model Cauchy stress [MPa] and plastic strain at the curve's points."""
+    def run(self, material: Material, heating: tuple[float, float] | None = None
+            ) -> tuple[np.ndarray, np.ndarray]:
+        """Model Cauchy stress [MPa] and plastic strain at the curve's points; heating =
+        (beta, rate_th) of the self_heating candidate heats the specimen by
+        beta / (1 + rate_th / rate) of the plastic work, unless its T was measured."""
         c = self.curve
         thermal, history = "isothermal", None
+        if heating is not None:
+            beta, rate_th = heating
+            thermal = "adiabatic"
+            material = dataclasses.replace(material, thermal=dataclasses.replace(
+                material.thermal, beta=beta / (1.0 + rate_th / c.strain_rate_per_s)))
         if c.temperature_history_C is not None:
             thermal, history = "prescribed", (c.strain, c.temperature_history_C + KELVIN)
         res = uniaxial_curve(material, c.temperature_C + KELVIN, c.strain_rate_per_s,
@@ -84,7 +92,8 @@ class CurvePath:
 
 @dataclass(frozen=True)
 class ModelSpec:
-    """Johnson–Cook plus a set of extensions (their coefficients marked free are fitted)."""
+    """Johnson–Cook plus a set of candidates (calibration.candidates; their coefficients
+    marked free are fitted)."""
 
     extensions: tuple[str, ...] = ()
 
@@ -95,9 +104,16 @@ class ModelSpec:
     def with_extension(self, name: str) -> ModelSpec:
         return ModelSpec(tuple(sorted((*self.extensions, name))))
 
+    def heating(self, x: Sequence[float]) -> tuple[float, float] | None:
+        """(beta, rate_th) of the self_heating candidate at values x, or None."""
+        if SELF_HEATING.name not in self.extensions:
+            return None
+        values = dict(zip(self.keys(), map(float, x), strict=True))
+        return values["self_heating.beta"], values["self_heating.rate_th_per_s"]
+
     def keys(self) -> tuple[str, ...]:
         ext = (f"{e}.{c.name}" for e in self.extensions
-               for c in extensions.REGISTRY[e].coefficients if c.free)
+               for c in CANDIDATES[e].coefficients if c.free)
         return (*JC_FREE, *ext)
 
     def bounds(self, base: Material) -> tuple[np.ndarray, np.ndarray]:
@@ -107,8 +123,7 @@ class ModelSpec:
                 a, b = JC_BOUNDS[key]
                 b = base.johnson_cook.theta_melt_K - 1.0 if b is None else b
             else:
-                ext, coef = key.split(".")
-                c = next(c for c in extensions.REGISTRY[ext].coefficients if c.name == coef)
+                c = coefficient(*key.split("."))
                 a, b = c.lower, c.upper
             lo.append(a)
             hi.append(b)
@@ -124,8 +139,8 @@ class ModelSpec:
                 out.append(jc[key])
                 continue
             ext, coef = key.split(".")
-            spec = extensions.REGISTRY[ext]
-            c = next(c for c in spec.coefficients if c.name == coef)
+            spec = CANDIDATES[ext]
+            c = coefficient(ext, coef)
             value = base.extensions.get(ext, {}).get(coef, c.default)
             if c is spec.leading and value == 0.0:
                 value = 0.02 * (c.upper - c.lower) if c.lower >= 0 else 0.01 * c.upper
@@ -138,7 +153,8 @@ class ModelSpec:
         mat = with_values(base, {k: v for k, v in values.items() if k in JC_BOUNDS})
         for ext in self.extensions:
             coefs = {k.split(".")[1]: v for k, v in values.items() if k.startswith(ext + ".")}
-            mat = mat.with_extension(ext, **coefs)
+            if ext != SELF_HEATING.name:  # a test effect: see heating()
+                mat = mat.with_extension(ext, **coefs)
         return dataclasses.replace(mat, name=f"{base.name}:{self.name}")
 
 
@@ -157,6 +173,10 @@ class PointFit:
     def values(self) -> dict[str, float]:
         return dict(zip(self.spec.keys(), map(float, self.x), strict=True))
 
+    @property
+    def heating(self) -> tuple[float, float] | None:
+        return self.spec.heating(self.x)
+
 
 class PointModel:
     """The curves of a dataset, their paths and noise, and a thread pool to run them on."""
@@ -169,14 +189,15 @@ class PointModel:
         self.pool = ThreadPoolExecutor(max_workers=self.threads)
         self.evaluations = 0
 
-    def run(self, material: Material, which: Sequence[int]) -> list[tuple[np.ndarray,
-                                                                          np.ndarray]]:
+    def run(self, material: Material, which: Sequence[int],
+            heating: tuple[float, float] | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
         """(stress [MPa], plastic strain) of each curve in ``which``."""
         self.evaluations += len(which)
-        return list(self.pool.map(lambda i: self.paths[i].run(material), which))
+        return list(self.pool.map(lambda i: self.paths[i].run(material, heating), which))
 
-    def weighted_residuals(self, material: Material, which: Sequence[int]) -> np.ndarray:
-        out = self.run(material, which)
+    def weighted_residuals(self, material: Material, which: Sequence[int],
+                           heating: tuple[float, float] | None = None) -> np.ndarray:
+        out = self.run(material, which, heating)
         return np.concatenate([(s - self.curves[i].stress_MPa) / self.sigma[i]
                                for i, (s, _) in zip(which, out, strict=True)])
 
@@ -190,7 +211,7 @@ class PointModel:
         start = spec.start(base) if x0 is None else np.clip(x0, lo, hi)
 
         def fun(x: np.ndarray) -> np.ndarray:
-            return self.weighted_residuals(spec.material(base, x), which)
+            return self.weighted_residuals(spec.material(base, x), which, spec.heating(x))
 
         # diff_step 1e-6: the return map converges to ~1e-12, so forward differences of
         # 1e-6 keep six good digits; trf with x_scale='jac' copes with unidentified values

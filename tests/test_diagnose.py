@@ -9,6 +9,7 @@ IONOHEAL_DIAGNOSE_SEED (default 2026) and the case's name; set it to explore oth
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -23,7 +24,7 @@ from calibration.diagnose import condition_folds, diagnose
 from calibration.point_fit import ModelSpec, PointModel, noise_scale_MPa
 from calibration.residuals import structure
 from calibration.stage1 import with_values
-from calibration.synth import CONDITION_SETS, synthesize
+from calibration.synth import CONDITION_SETS, synthesize, write_synthetic
 from calibration.tensile_data import TensileDataset
 from material import params
 
@@ -149,6 +150,38 @@ def test_a_hidden_effect_is_named_first_with_gain(table7, effect) -> None:
 
 
 @pytest.mark.slow
+def test_self_heating_of_tests_logged_isothermal_is_named_first(table7) -> None:
+    rng = _draw("self_heating")
+    beta = float(rng.uniform(0.5, 0.9))  # the paper's inelastic heat fraction is 0.9
+    heated = dataclasses.replace(table7, thermal=dataclasses.replace(table7.thermal,
+                                                                     beta=beta))
+    curves = synthesize(heated, CONDITION_SETS["diagnose"], thermal="adiabatic", noise=0.01,
+                        seed=int(rng.integers(2**31)))
+    d = diagnose(TensileDataset(Path("synthetic"), tuple(curves), "SYNTHETIC"), table7)
+    assert d.findings and d.findings[0].effect == "self_heating", (
+        beta, [(f.effect, f.gain) for f in d.findings])
+    assert d.findings[0].gain >= 1.5
+    # every test was adiabatic: the fitted fraction at the fastest rate is the one hidden
+    fitted, rate_th = d.extended.fit.heating
+    assert fitted / (1 + rate_th / 22.7) == pytest.approx(beta, abs=0.03)
+
+
+@pytest.mark.slow
+def test_an_effect_no_candidate_has_is_reported_unexplained(table7) -> None:
+    """The data's modulus at 40 °C is 1.3-1.6x Table 2's: no candidate changes E with
+    temperature alone, so what remains is named with its covariate."""
+    rng = _draw("unexplained")
+    el = table7.elasticity
+    factor = float(rng.uniform(1.3, 1.6))
+    stiff = dataclasses.replace(table7, elasticity=dataclasses.replace(
+        el, E_Pa=(el.E_Pa[0], el.E_Pa[1] * factor, el.E_Pa[2])))
+    d = diagnose(_dataset(stiff, int(rng.integers(2**31))), table7)
+    unexplained = [f for f in d.findings if f.effect == "unexplained"]
+    assert unexplained, (factor, [(f.effect, f.gain) for f in d.findings])
+    assert unexplained[0].covariate in ("elastic_strain", "temperature")
+
+
+@pytest.mark.slow
 def test_two_hidden_effects_are_both_found(table7) -> None:
     rng = _draw("pair")
     rdm = HIDDEN["rate_dependent_modulus"](rng)
@@ -191,3 +224,46 @@ def test_pure_johnson_cook_with_noise_gives_no_finding_end_to_end(tmp_path) -> N
     assert base["heldout_rmse_MPa"] < 1.1 * base["rmse_MPa"]
     assert "No finding" in (out / "report.md").read_text()
     assert len((out / "log.jsonl").read_text().splitlines()) >= 6  # fits, held out, tests
+
+
+# ------------------------------------------------------------------ command-line errors
+
+def _cli(*args: str, cwd=None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "calibration.cli", *args],
+                          capture_output=True, text=True, cwd=cwd)
+
+
+def _one_line_error(out: subprocess.CompletedProcess, message: str) -> None:
+    assert out.returncode == 2
+    assert "Traceback" not in out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ionoheal: error: "), out.stderr
+    assert message in lines[0]
+
+
+def test_diagnose_refuses_engineering_curves_with_a_clear_error(tmp_path) -> None:
+    data = tmp_path / "eng"
+    (data / "curves").mkdir(parents=True)
+    (data / "manifest.csv").write_text(
+        "curve_id,file,temperature_C,strain_rate_per_s,crosshead_mm_per_min,measure\n"
+        "c1,curves/c1.csv,23,,10,engineering\nc2,curves/c1.csv,40,,10,engineering\n")
+    (data / "curves" / "c1.csv").write_text("strain,stress_MPa\n0,0\n0.05,10\n0.1,12\n")
+    out = _cli("diagnose", str(data), "--out", str(tmp_path / "out"))
+    _one_line_error(out, "curve 'c1' has measure 'engineering': expected 'true'")
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--folds", "1"], "--folds: expected 0 (leave one condition out) or at least 2"),
+    (["--params", "table9"], "expected a preset name"),
+])
+def test_diagnose_bad_options(tmp_path, table7, args, message) -> None:
+    data = tmp_path / "data"
+    write_synthetic(data, table7, CONDITION_SETS["stage1"], "isothermal", 0.01, 0)
+    _one_line_error(_cli("diagnose", str(data), "--out", str(tmp_path / "o"), *args), message)
+
+
+def test_diagnose_needs_two_conditions(tmp_path, table7) -> None:
+    data = tmp_path / "data"
+    write_synthetic(data, table7, CONDITION_SETS["stage1"][:1], "isothermal", 0.01, 0)
+    _one_line_error(_cli("diagnose", str(data), "--out", str(tmp_path / "o")),
+                    "expected curves at two or more test conditions")
