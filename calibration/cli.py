@@ -18,6 +18,7 @@ from calibration.errors import InputError
 from calibration.synth import CONDITION_SETS, read_conditions, write_synthetic
 from calibration.tensile_data import (
     atomic_write_text,
+    crosshead_to_rate,
     fmt_float,
     read_tensile_dataset,
     summarize,
@@ -152,8 +153,57 @@ def run_stage1(data: str, out: Path, base: str) -> str:
     return table
 
 
+def run_joint(args: argparse.Namespace, out: Path) -> str:
+    """FE-in-the-loop joint fit on engineering curves: parameters.toml, table7.md,
+    joint.json (values, standard errors, correlation, iterations), fits.png, log.jsonl."""
+    import json  # noqa: PLC0415
+
+    from calibration.fe_fit import FEFitOptions, fit_fe  # noqa: PLC0415
+    from calibration.forward import ForwardRunner  # noqa: PLC0415
+    from calibration.tables import material_values, table7_markdown  # noqa: PLC0415
+
+    dataset = read_tensile_dataset(args.data)
+    wrong = [c.curve_id for c in dataset.curves if c.measure != "engineering"]
+    if wrong:
+        raise InputError(f"calibrate --stage joint: curves {', '.join(wrong)}: expected "
+                         "measure 'engineering' (the FE dog-bone's output)",
+                         file=str(dataset.root))
+    base = params.load(args.params)
+    out.mkdir(parents=True, exist_ok=True)
+    with ForwardRunner(out / "forward-cache", scheduler=args.scheduler,
+                       n_workers=args.workers, progress=not args.quiet,
+                       log_path=out / "log.jsonl") as runner:
+        fit = fit_fe(dataset.curves, base, args.params, runner, FEFitOptions(mesh=args.mesh),
+                     progress=None if args.quiet else
+                     (lambda line: print(f"calibrate: {line}", file=sys.stderr, flush=True)))
+    params.save(fit.material, out / "parameters.toml")
+    table = table7_markdown(material_values(fit.material))
+    status = "converged" if fit.converged else "NOT converged"
+    atomic_write_text(out / "table7.md", f"# Table 7 analog (FE joint fit, {status}) from "
+                      f"{args.data}\n\n{table}")
+    atomic_write_text(out / "joint.json", json.dumps({
+        "dataset": str(args.data), "mesh": args.mesh, "converged": fit.converged,
+        "values": fit.values, "std_errors": fit.std_errors,
+        "correlation": {"names": list(fit.names), "matrix": fit.correlation.tolist()},
+        "rmse_MPa": fit.rmse_MPa, "fe_runs": fit.fe_runs, "iterations": fit.iterations},
+        indent=2) + "\n")
+    # like the paper's Fig. 6: the 10 mm/min curves (all curves when there are none)
+    slow = crosshead_to_rate(10.0)
+    picks = [c for c in dataset.curves
+             if abs(c.strain_rate_per_s - slow) <= 0.05 * slow] or list(dataset.curves)
+    by_id = {c.curve_id: i for i, c in enumerate(dataset.curves)}
+    figures.data_vs_model([(c.curve_id, c, fit.fe_curves[by_id[c.curve_id]]) for c in picks],
+                          out / "fits.png", "engineering strain [-]",
+                          "engineering stress [MPa]")
+    return table
+
+
 def cmd_calibrate(args: argparse.Namespace) -> None:
     out = Path(args.out)
+    if args.stage == "joint":
+        print(run_joint(args, out))
+        print(f"wrote {out}/parameters.toml, table7.md, joint.json, fits.png, log.jsonl")
+        return
     table = run_stage1(args.data, out, args.params)
     print(table)
     print(f"wrote {out}/parameters.toml, table3.md, stage1.json, stage1_fits.png")
@@ -333,10 +383,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("calibrate", help="calibrate Johnson–Cook on a tensile dataset")
     p.add_argument("data", help="tensile data directory (data-format §1)")
     p.add_argument("--out", required=True)
-    p.add_argument("--stage", choices=("1",), default="1",
-                   help="1: the paper's material-point fit (Table 3 analog)")
+    p.add_argument("--stage", choices=("1", "joint"), default="1",
+                   help="1: the paper's material-point fit (Table 3 analog); joint: all "
+                   "Johnson–Cook values at once with the FE model in the loop (Table 7 "
+                   "analog, engineering curves)")
     p.add_argument("--params", default="table3",
-                   help="set giving the values stage 1 does not fit (E(T), theta_melt, ...)")
+                   help="set giving the values not fitted (E(T), theta_melt, ...) and the "
+                   "starting values")
+    p.add_argument("--mesh", choices=("coarse", "default", "fine"), default="coarse",
+                   help="FE mesh of --stage joint (coarse: 0.1 %% from fine at 150 %%)")
+    p.add_argument("--scheduler", default=None,
+                   help="address of an existing Dask scheduler (default: a LocalCluster)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="LocalCluster workers (default: one per core; 0: no Dask)")
+    p.add_argument("--quiet", action="store_true", help="no progress")
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("diagnose", help="what Johnson–Cook gets wrong in a tensile dataset, "

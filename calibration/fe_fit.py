@@ -1,0 +1,269 @@
+"""Johnson–Cook fitted to engineering curves with the FE dog-bone model in the loop.
+
+A least squares whose every residual evaluation is a set of FE runs would need hundreds of
+runs per parameter set (one per parameter for each finite-difference Jacobian, per
+iteration, per curve). Instead the FE model corrects a cheap model (output space mapping,
+defect correction; Bandler et al. 2004, IEEE Trans. MTT 52:337; Echeverría & Hemker 2005,
+Comput. Methods Appl. Math. 5:107):
+
+    H_i(p)   the homogeneous bar: the material-point model (data-format §2) along the true
+             strain ln(1 + e) at the crosshead's engineering rate, engineering stress
+             sigma exp(-eps) (isochoric), adiabatic like the FE runs;
+    F_i(p)   the FE dog-bone's engineering curve (fem_tensile.run_tensile);
+    d_i      = F_i(p_k) - H_i(p_k), the defect at the current values p_k: necking, fillets,
+             tabs, the crosshead strain over 22 mm;
+    p_{k+1}  = argmin sum_i |(H_i(p) + d_i - y_i) / sigma_i|^2   (cheap: material point).
+
+One outer iteration costs one FE run per curve, on Dask through the forward-run cache (a
+killed calibration resumes). At a fixed point, H + d = F: the residuals are the FE model's.
+The gradient condition there uses H's Jacobian, so the fixed point differs from the exact FE
+least squares by a term of the size of (J_H - J_F)' r, which is at the noise level when the
+model fits; recovery is measured on SYNTHETIC FE data (tests/test_fe_fit.py).
+
+Standard errors and the correlation matrix come from the corrected model's Jacobian (H with
+the final defect), in the sandwich form of stage 1.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from calibration.forward import ForwardRunner, ForwardTask
+from calibration.point_fit import JC_FREE, ModelSpec, noise_scale_MPa
+from calibration.stage1 import KELVIN, MAX_STEP, jc_values, with_values
+from calibration.tensile_data import GRIP_DISTANCE_MM, TensileCurve
+from material import numba_cache
+from material.params import MPA, Material, load
+from material.point import uniaxial_curve
+
+FE_MODEL_VERSION = f"fe-{numba_cache.source_hash()}"  # any kernel edit: new cache keys
+
+
+def fe_forward(params: dict[str, float], condition: dict, options: dict) -> dict:
+    """One FE tensile run for the forward runner: JSON in, arrays out.
+
+    params: Johnson–Cook values in edge units over ``options["base"]`` (preset or TOML path);
+    condition: temperature_C, crosshead_mm_per_min, max_strain, thermal; options: base, mesh.
+    """
+    from fem_tensile import TensileCondition, TensileOptions, run_tensile  # noqa: PLC0415
+
+    material = with_values(load(options["base"]), params)
+    res = run_tensile(material, TensileCondition(
+        condition["temperature_C"], condition["crosshead_mm_per_min"],
+        condition["max_strain"], condition.get("thermal", "adiabatic")),
+        TensileOptions(mesh=options.get("mesh", "coarse")))
+    return {"strain_eng": res.strain_eng, "stress_eng_MPa": res.stress_eng_Pa / MPA,
+            "temperature_C": res.temperature_K - KELVIN, "completed": res.completed,
+            "message": res.message, "steps": res.steps, "wall_s": res.wall_s}
+
+
+def crosshead_mm_per_min(curve: TensileCurve) -> float:
+    return curve.crosshead_mm_per_min or curve.strain_rate_per_s * 60.0 * GRIP_DISTANCE_MM
+
+
+@dataclass(frozen=True)
+class BarPath:
+    """The homogeneous bar along an engineering curve: true-strain path, times, picks."""
+
+    curve: TensileCurve
+    true_path: np.ndarray
+    time_s: np.ndarray
+    pick: np.ndarray  # path index of each data point
+
+    @classmethod
+    def of(cls, curve: TensileCurve, max_step: float = MAX_STEP) -> BarPath:
+        true = np.log1p(np.asarray(curve.strain, float))
+        strain, index = np.unique(true, return_inverse=True)
+        if strain[0] > 0.0:
+            strain, index = np.concatenate([[0.0], strain]), index + 1
+        cuts = np.maximum(1, np.ceil(np.diff(strain) / max_step - 1e-9).astype(int))
+        pieces = [np.linspace(a, b, k + 1)[:-1]
+                  for a, b, k in zip(strain[:-1], strain[1:], cuts, strict=True)]
+        path = np.concatenate([*pieces, strain[-1:]])
+        at = np.concatenate([[0], np.cumsum(cuts)])
+        rate = crosshead_mm_per_min(curve) / 60.0 / GRIP_DISTANCE_MM  # engineering, 1/s
+        return cls(curve, path, np.expm1(path) / rate, at[index])
+
+    def stress_eng_MPa(self, material: Material, thermal: str = "adiabatic") -> np.ndarray:
+        c = self.curve
+        history = None
+        if c.temperature_history_C is not None:
+            thermal = "prescribed"
+            history = (np.log1p(c.strain), c.temperature_history_C + KELVIN)
+        res = uniaxial_curve(material, c.temperature_C + KELVIN, c.strain_rate_per_s,
+                             self.true_path, thermal, history, time_s=self.time_s)
+        return res.stress_Pa[self.pick] * np.exp(-self.true_path[self.pick]) / MPA
+
+
+@dataclass(frozen=True)
+class FEFitOptions:
+    mesh: str = "coarse"
+    thermal: str = "adiabatic"  # of the FE runs and the bar, for curves without measured T
+    max_iterations: int = 8
+    rtol: float = 1e-3  # converged when every value moves less than this (relative) ...
+    theta_tol_K: float = 0.05  # ... and theta_trans less than this
+    free: tuple[str, ...] = JC_FREE
+    anderson_memory: int = 3  # 0: plain fixed-point iteration
+
+
+@dataclass
+class FEFit:
+    """The result: values (edge units), standard errors, correlation, and the history."""
+
+    material: Material
+    values: dict[str, float]
+    std_errors: dict[str, float]
+    correlation: np.ndarray
+    names: tuple[str, ...]
+    rmse_MPa: dict[str, float]  # noqa: N815 (per curve, FE at the final values)
+    fe_runs: int
+    iterations: list[dict]
+    converged: bool
+    fe_curves: list[np.ndarray]  # FE stress [MPa] at the data strains, final values
+
+
+def _fe_on_data(result: dict, curve: TensileCurve) -> tuple[np.ndarray, np.ndarray]:
+    """FE engineering stress at the curve's strains, and the mask of points it reached."""
+    reached = curve.strain <= result["strain_eng"][-1] * (1 + 1e-12)
+    return (np.interp(curve.strain, result["strain_eng"], result["stress_eng_MPa"]),
+            reached)
+
+
+def fit_fe(curves: Sequence[TensileCurve], base: Material, base_spec: str,
+           runner: ForwardRunner, options: FEFitOptions = FEFitOptions(),
+           start: dict[str, float] | None = None,
+           progress: Callable[[str], None] | None = None) -> FEFit:
+    """Joint least squares of ``options.free`` on engineering ``curves`` by defect
+    correction (module docstring). base_spec: how workers load ``base`` (preset name or
+    TOML path); start: initial values (default: base's)."""
+    say = progress or (lambda _: None)
+    names = tuple(options.free)
+    known = jc_values(base)
+    x = np.array([(start or {}).get(k, known[k]) for k in names], float)
+    spec = ModelSpec()
+    lo_all, hi_all = spec.bounds(base)
+    keys = spec.keys()
+    lo = np.array([lo_all[keys.index(k)] for k in names])
+    hi = np.array([hi_all[keys.index(k)] for k in names])
+    bars = [BarPath.of(c) for c in curves]
+    sigma = [noise_scale_MPa(c) for c in curves]
+    history, fe_runs, converged = [], 0, False
+
+    def material_at(xv: np.ndarray) -> Material:
+        return with_values(base, dict(zip(names, map(float, xv), strict=True)))
+
+    def fe(xv: np.ndarray) -> list[dict]:
+        tasks = [ForwardTask("calibration.fe_fit:fe_forward", {
+            "params": {k: float(v) for k, v in zip(names, xv, strict=True)},
+            "condition": {"temperature_C": c.temperature_C,
+                          "crosshead_mm_per_min": crosshead_mm_per_min(c),
+                          "max_strain": float(c.strain[-1]), "thermal": options.thermal},
+            "options": {"base": base_spec, "mesh": options.mesh}}, FE_MODEL_VERSION)
+            for c in curves]
+        return runner.map(tasks)
+
+    def bar(xv: np.ndarray) -> list[np.ndarray]:
+        mat = material_at(xv)
+        return [b.stress_eng_MPa(mat, options.thermal) for b in bars]
+
+    def corrected(xv: np.ndarray, defect: list[np.ndarray], masks: list[np.ndarray]
+                  ) -> np.ndarray:
+        """Weighted residuals of the corrected model H(x) + defect on the reached points."""
+        return np.concatenate([((h + d - c.stress_MPa) / s)[m] for h, d, c, s, m in
+                               zip(bar(xv), defect, curves, sigma, masks, strict=True)])
+
+    accelerate = Anderson(np.maximum(np.abs(x), 1e-3), options.anderson_memory)
+    for k in range(options.max_iterations + 1):
+        results = fe(x)
+        fe_runs += runner.computed
+        on_data = [_fe_on_data(r, c) for r, c in zip(results, curves, strict=True)]
+        masks = [m for _, m in on_data]
+        fe_rms = _rms([(f - c.stress_MPa)[m] for (f, m), c in zip(on_data, curves,
+                                                                  strict=True)])
+        history.append({"iteration": k, "values": dict(zip(names, map(float, x), strict=True)),
+                        "fe_rmse_MPa": fe_rms, "fe_runs_computed": runner.computed})
+        say(f"iteration {k}: FE rmse {fe_rms:.4f} MPa at "
+            + ", ".join(f"{n}={v:.5g}" for n, v in zip(names, x, strict=True)))
+        defect = [f - h for (f, _), h in zip(on_data, bar(x), strict=True)]
+        if converged or k == options.max_iterations:
+            break
+        if k and fe_rms > (1 + 1e-3) * history[-2]["fe_rmse_MPa"]:
+            # the mix overshot along a poorly determined direction (B and n on curves that
+            # end before they harden much): forget it and take a plain step from here
+            accelerate.reset()
+        sol = least_squares(corrected, x, bounds=(lo, hi), args=(defect, masks),
+                            x_scale="jac", diff_step=1e-6, xtol=1e-8, ftol=1e-8, gtol=1e-8)
+        tol = np.where(np.array(names) == "theta_trans_K", options.theta_tol_K,
+                       options.rtol * np.abs(x))
+        converged = bool(np.all(np.abs(sol.x - x) <= tol))
+        x = np.clip(accelerate.next(x, sol.x), lo, hi) if not converged else sol.x
+    # Standard errors from the corrected model's Jacobian at the final defect, in MPa
+    # (forward differences), sandwich form as in stage 1.
+    base_r = corrected(x, defect, masks)
+    J = np.empty((base_r.size, x.size))
+    for j in range(x.size):
+        h = 1e-6 * max(abs(x[j]), 1e-3)
+        xp = x.copy()
+        xp[j] += h
+        J[:, j] = (corrected(xp, defect, masks) - base_r) / h
+    weight = np.concatenate([s[m] for s, m in zip(sigma, masks, strict=True)])
+    J *= weight[:, None]
+    r = base_r * weight
+    bread = np.linalg.pinv(J.T @ J)
+    cov = bread @ ((J * r[:, None] ** 2).T @ J) @ bread * r.size / max(1, r.size - x.size)
+    se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    safe = np.where(se > 0, se, 1.0)
+    rmse = {c.curve_id: _rms([(f - c.stress_MPa)[m]])
+            for (f, m), c in zip(on_data, curves, strict=True)}
+    material = dataclasses.replace(material_at(x), name=f"{base.name}-fe-joint")
+    return FEFit(material, jc_values(material), dict(zip(names, map(float, se), strict=True)),
+                 cov / np.outer(safe, safe), names, rmse, fe_runs, history, converged,
+                 [f for f, _ in on_data])
+
+
+class Anderson:
+    """Anderson acceleration of the fixed-point map x -> G(x) (Walker & Ni 2011, SIAM J.
+    Numer. Anal. 49:1715), in coordinates scaled by ``scale``.
+
+    Plain iteration of the defect correction converges, but the (B, n) pair alternates
+    about the fixed point with a contraction of about -0.6 per FE iteration (measured on
+    SYNTHETIC FE data; B and n are 98 % correlated); Anderson's least-squares mix of the
+    last few steps removes that linear part.
+    """
+
+    def __init__(self, scale: np.ndarray, memory: int):
+        self.scale, self.memory = scale, memory
+        self.xs: list[np.ndarray] = []
+        self.fs: list[np.ndarray] = []
+
+    def reset(self) -> None:
+        self.xs, self.fs = [], []
+
+    def next(self, x: np.ndarray, gx: np.ndarray) -> np.ndarray:
+        """The next iterate from x and G(x)."""
+        if self.memory == 0:
+            return gx
+        u, f = x / self.scale, (gx - x) / self.scale
+        self.xs.append(u)
+        self.fs.append(f)
+        self.xs, self.fs = self.xs[-self.memory - 1:], self.fs[-self.memory - 1:]
+        if len(self.fs) == 1:
+            return gx
+        dF = np.diff(np.array(self.fs), axis=0).T
+        dX = np.diff(np.array(self.xs), axis=0).T
+        gamma = np.linalg.lstsq(dF, f, rcond=None)[0]
+        return (u + f - (dX + dF) @ gamma) * self.scale
+
+
+def _rms(arrays: Sequence[np.ndarray]) -> float:
+    return float(np.sqrt(np.mean(np.concatenate(list(arrays)) ** 2)))
+
+
+def default_cache(out: Path) -> Path:
+    return out / "forward-cache"

@@ -1,0 +1,67 @@
+"""Johnson–Cook fitted to engineering curves with the FE model in the loop (defect
+correction, calibration/fe_fit.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from calibration.fe_fit import Anderson, BarPath, FEFitOptions, fit_fe
+from calibration.forward import ForwardRunner
+from calibration.synth import crosshead, synthesize
+from calibration.tensile_data import TensileCurve
+from material.point import uniaxial_curve
+
+
+def test_anderson_solves_a_linear_contraction_in_memory_plus_one_steps() -> None:
+    # G(x) = M x + b with an alternating contraction, like the (B, n) pair of the FE fit
+    M = np.array([[-0.6, 0.2, 0.0], [0.1, -0.5, 0.1], [0.0, 0.3, 0.2]])
+    b = np.array([1.0, -2.0, 0.5])
+    fixed = np.linalg.solve(np.eye(3) - M, b)
+    acc = Anderson(np.ones(3), memory=3)
+    x = np.zeros(3)
+    for _ in range(5):  # the first step is plain; then three mixes span the space
+        x = acc.next(x, M @ x + b)
+    np.testing.assert_allclose(x, fixed, rtol=1e-10)
+    plain = np.zeros(3)
+    for _ in range(5):
+        plain = M @ plain + b
+    assert np.abs(plain - fixed).max() > 1e-2  # what the acceleration saves
+
+
+def test_homogeneous_bar_is_the_point_curve_at_the_crosshead_rate(table7) -> None:
+    """H of the defect correction: true strain ln(1 + e), true rate e_dot / (1 + e),
+    engineering stress sigma exp(-eps)."""
+    e = np.linspace(0.0, 1.0, 101)
+    curve = TensileCurve(curve_id="c", temperature_C=23.0, strain_rate_per_s=22.7 / 60 / 22,
+                         crosshead_mm_per_min=22.7, measure="engineering", strain=e,
+                         stress_MPa=np.ones_like(e), temperature_history_C=None, file="c.csv")
+    got = BarPath.of(curve, max_step=1e-4).stress_eng_MPa(table7, "isothermal")
+    # the same bar by hand: constant true rates piecewise, from the true strain path
+    eps = np.log1p(np.linspace(0.0, 1.0, 10001))
+    time = np.expm1(eps) / (22.7 / 60 / 22)
+    ref = uniaxial_curve(table7, 296.15, 1.0, eps, "isothermal", time_s=time)
+    expected = ref.stress_Pa[::100] * np.exp(-eps[::100]) / 1e6
+    np.testing.assert_allclose(got, expected, rtol=2e-4)
+
+
+@pytest.mark.slow
+def test_fe_in_the_loop_recovers_table7_from_synthetic_fe_curves(table7, tmp_path) -> None:
+    """Two SYNTHETIC engineering curves of the coarse FE model (23 °C, 10 and 500 mm/min,
+    to 60 %, 1 % noise), fitted from 9-55 % away: A, B, n, C within 3 % (issue 4's
+    criterion). Measured: A +0.2 %, B +2.1 %, n +1.9 %, C -0.1 %, 7 FE iterations; B and n
+    are 98 % correlated on two curves, which the standard errors show (B +- 2.6 MPa)."""
+    curves = synthesize(table7, [crosshead(23, 10, 0.6), crosshead(23, 500, 0.6)],
+                        thermal="adiabatic", noise=0.01, seed=3, n_points=120, model="fe",
+                        mesh="coarse")
+    with ForwardRunner(tmp_path / "cache", n_workers=0, progress=False) as runner:
+        fit = fit_fe(curves, table7, "table7", runner,
+                     FEFitOptions(free=("A_MPa", "B_MPa", "n", "C")),
+                     start={"A_MPa": 15.0, "B_MPa": 60.0, "n": 2.9, "C": 0.2})
+    assert fit.converged
+    truth = {"A_MPa": 16.5237, "B_MPa": 38.7692, "n": 2.0875, "C": 0.1367}
+    for key, value in truth.items():
+        assert fit.values[key] == pytest.approx(value, rel=0.03), key
+        assert abs(fit.values[key] - value) < 3 * fit.std_errors[key], key
+    assert abs(fit.correlation[1, 2]) > 0.9  # B and n
+    assert fit.fe_runs <= 2 * 9
