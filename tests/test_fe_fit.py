@@ -3,12 +3,15 @@ correction, calibration/fe_fit.py)."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 from calibration.fe_fit import Anderson, BarPath, FEFitOptions, fit_fe
 from calibration.forward import ForwardRunner
-from calibration.synth import crosshead, synthesize
+from calibration.synth import CONDITION_SETS, crosshead, synthesize, write_synthetic
 from calibration.tensile_data import TensileCurve
 from material.point import uniaxial_curve
 
@@ -65,3 +68,14 @@ def test_fe_in_the_loop_recovers_table7_from_synthetic_fe_curves(table7, tmp_pat
         assert abs(fit.values[key] - value) < 3 * fit.std_errors[key], key
     assert abs(fit.correlation[1, 2]) > 0.9  # B and n
     assert fit.fe_runs <= 2 * 9
+
+
+def test_calibrate_joint_refuses_true_curves_with_one_line(tmp_path, table7) -> None:
+    data = tmp_path / "true"
+    write_synthetic(data, table7, CONDITION_SETS["stage1"], "isothermal", 0.01, 0)
+    out = subprocess.run([sys.executable, "-m", "calibration.cli", "calibrate", str(data),
+                          "--stage", "joint", "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "expected measure 'engineering'" in lines[0]
