@@ -36,7 +36,7 @@ from scipy.optimize import least_squares
 
 from calibration.forward import ForwardRunner, ForwardTask
 from calibration.point_fit import JC_FREE, ModelSpec, noise_scale_MPa
-from calibration.stage1 import KELVIN, MAX_STEP, jc_values, with_values
+from calibration.stage1 import KELVIN, MAX_STEP, cut_path, jc_values, with_values
 from calibration.tensile_data import GRIP_DISTANCE_MM, TensileCurve
 from material import numba_cache
 from material.params import MPA, Material, load
@@ -78,17 +78,9 @@ class BarPath:
 
     @classmethod
     def of(cls, curve: TensileCurve, max_step: float = MAX_STEP) -> BarPath:
-        true = np.log1p(np.asarray(curve.strain, float))
-        strain, index = np.unique(true, return_inverse=True)
-        if strain[0] > 0.0:
-            strain, index = np.concatenate([[0.0], strain]), index + 1
-        cuts = np.maximum(1, np.ceil(np.diff(strain) / max_step - 1e-9).astype(int))
-        pieces = [np.linspace(a, b, k + 1)[:-1]
-                  for a, b, k in zip(strain[:-1], strain[1:], cuts, strict=True)]
-        path = np.concatenate([*pieces, strain[-1:]])
-        at = np.concatenate([[0], np.cumsum(cuts)])
+        path, pick = cut_path(np.log1p(np.asarray(curve.strain, float)), max_step)
         rate = crosshead_mm_per_min(curve) / 60.0 / GRIP_DISTANCE_MM  # engineering, 1/s
-        return cls(curve, path, np.expm1(path) / rate, at[index])
+        return cls(curve, path, np.expm1(path) / rate, pick)
 
     def stress_eng_MPa(self, material: Material, thermal: str = "adiabatic") -> np.ndarray:
         c = self.curve

@@ -24,7 +24,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from calibration.candidates import CANDIDATES, SELF_HEATING, coefficient
-from calibration.stage1 import KELVIN, MAX_STEP, jc_values, with_values
+from calibration.stage1 import KELVIN, MAX_STEP, cut_path, jc_values, with_values
 from calibration.tensile_data import TensileCurve
 from material.params import MPA, Material
 from material.point import uniaxial_curve
@@ -56,19 +56,11 @@ class CurvePath:
 
     curve: TensileCurve
     path: np.ndarray
-    at: np.ndarray  # index into the path of each (unique) data strain
-    index: np.ndarray  # data point -> unique strain
+    pick: np.ndarray  # path index of each data point
 
     @classmethod
     def of(cls, curve: TensileCurve, max_step: float = MAX_STEP) -> CurvePath:
-        strain, index = np.unique(curve.strain, return_inverse=True)
-        if strain[0] > 0.0:
-            strain, index = np.concatenate([[0.0], strain]), index + 1
-        cuts = np.maximum(1, np.ceil(np.diff(strain) / max_step - 1e-9).astype(int))
-        pieces = [np.linspace(a, b, k + 1)[:-1]
-                  for a, b, k in zip(strain[:-1], strain[1:], cuts, strict=True)]
-        return cls(curve, np.concatenate([*pieces, strain[-1:]]),
-                   np.concatenate([[0], np.cumsum(cuts)]), index)
+        return cls(curve, *cut_path(curve.strain, max_step))
 
     def run(self, material: Material, heating: tuple[float, float] | None = None
             ) -> tuple[np.ndarray, np.ndarray]:
@@ -86,8 +78,7 @@ class CurvePath:
             thermal, history = "prescribed", (c.strain, c.temperature_history_C + KELVIN)
         res = uniaxial_curve(material, c.temperature_C + KELVIN, c.strain_rate_per_s,
                              self.path, thermal, history)
-        pick = self.at[self.index]
-        return res.stress_Pa[pick] / MPA, res.plastic_strain[pick]
+        return res.stress_Pa[self.pick] / MPA, res.plastic_strain[self.pick]
 
 
 @dataclass(frozen=True)

@@ -195,21 +195,28 @@ def model_stress_Pa(material: Material, curve: TensileCurve,
     ``max_step`` (the backward-Euler rate term converges with the step), from zero strain;
     repeated strains are dropped and filled back in.
     """
-    strain, index = np.unique(curve.strain, return_inverse=True)
-    if strain[0] > 0.0:  # the model starts stress-free: give it the origin the curve left out
-        strain, index = np.concatenate([[0.0], strain]), index + 1
-    # 1e-9: 0.005 / 0.001 is 5.000000000000001 in floating point, and must give 5 steps
-    cuts = np.maximum(1, np.ceil(np.diff(strain) / max_step - 1e-9).astype(int))
-    pieces = [np.linspace(a, b, k + 1)[:-1] for a, b, k in zip(strain[:-1], strain[1:], cuts,
-                                                                 strict=True)]
-    path = np.concatenate([*pieces, strain[-1:]])
-    at = np.concatenate([[0], np.cumsum(cuts)])
+    path, pick = cut_path(curve.strain, max_step)
     thermal, history = "isothermal", None
     if curve.temperature_history_C is not None:
         thermal, history = "prescribed", (curve.strain, curve.temperature_history_C + KELVIN)
     res = uniaxial_curve(material, curve.temperature_C + KELVIN, curve.strain_rate_per_s, path,
                          thermal, history)
-    return res.stress_Pa[at][index]
+    return res.stress_Pa[pick]
+
+
+def cut_path(strain: np.ndarray, max_step: float = MAX_STEP) -> tuple[np.ndarray, np.ndarray]:
+    """A model strain path through a curve's strains, each interval cut into steps of at
+    most ``max_step``, from zero; and the path index of each of the curve's points (repeated
+    strains share one)."""
+    unique, index = np.unique(strain, return_inverse=True)
+    if unique[0] > 0.0:  # the model starts stress-free: give it the origin the curve left out
+        unique, index = np.concatenate([[0.0], unique]), index + 1
+    # 1e-9: 0.005 / 0.001 is 5.000000000000001 in floating point, and must give 5 steps
+    cuts = np.maximum(1, np.ceil(np.diff(unique) / max_step - 1e-9).astype(int))
+    pieces = [np.linspace(a, b, k + 1)[:-1] for a, b, k in zip(unique[:-1], unique[1:], cuts,
+                                                                 strict=True)]
+    at = np.concatenate([[0], np.cumsum(cuts)])
+    return np.concatenate([*pieces, unique[-1:]]), at[index]
 
 
 # Johnson–Cook values at the edge (MPa, K, 1/s; the keys of Stage1Result.values and of the
