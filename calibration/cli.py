@@ -87,9 +87,20 @@ def cmd_synth(args: argparse.Namespace) -> None:
     if args.max_strain is not None:
         conditions = tuple(type(c)(c.temperature_C, c.strain_rate_per_s, c.crosshead_mm_per_min,
                                    args.max_strain) for c in conditions)
-    out = write_synthetic(Path(args.out), mat, conditions, args.thermal, args.noise, args.seed,
-                          n_points=args.points, record_temperature=args.record_temperature,
-                          model=args.model, mesh=args.mesh)
+    kwargs = {"n_points": args.points, "record_temperature": args.record_temperature,
+              "model": args.model, "mesh": args.mesh}
+    if args.model == "fe" and args.workers != 0:
+        import tempfile  # noqa: PLC0415
+
+        from calibration.forward import ForwardRunner  # noqa: PLC0415
+
+        with tempfile.TemporaryDirectory() as cache, ForwardRunner(
+                cache, n_workers=args.workers) as runner:
+            out = write_synthetic(Path(args.out), mat, conditions, args.thermal, args.noise,
+                                  args.seed, runner=runner, **kwargs)
+    else:
+        out = write_synthetic(Path(args.out), mat, conditions, args.thermal, args.noise,
+                              args.seed, **kwargs)
     print(f"wrote SYNTHETIC dataset {out} ({len(conditions)} curves)")
 
 
@@ -173,7 +184,7 @@ def run_joint(args: argparse.Namespace, out: Path) -> str:
     with ForwardRunner(out / "forward-cache", scheduler=args.scheduler,
                        n_workers=args.workers, progress=not args.quiet,
                        log_path=out / "log.jsonl") as runner:
-        fit = fit_fe(dataset.curves, base, args.params, runner, FEFitOptions(mesh=args.mesh),
+        fit = fit_fe(dataset.curves, base, runner, FEFitOptions(mesh=args.mesh),
                      progress=None if args.quiet else
                      (lambda line: print(f"calibrate: {line}", file=sys.stderr, flush=True)))
     params.save(fit.material, out / "parameters.toml")
@@ -359,6 +370,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="material point (true curves) or FE dog-bone (engineering curves)")
     p.add_argument("--mesh", choices=("coarse", "default", "fine"), default="default",
                    help="FE mesh, with --model fe")
+    p.add_argument("--workers", type=int, default=None,
+                   help="with --model fe: Dask LocalCluster workers for the FE runs (default "
+                   "one per core; 0: one after another in this process)")
     p.add_argument("--record-temperature", action="store_true",
                    help="write the model temperature as the curves' temperature_C column")
     p.add_argument("--extension", action="append", metavar="NAME[:coef=value,...]")

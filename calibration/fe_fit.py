@@ -39,28 +39,39 @@ from calibration.point_fit import JC_FREE, ModelSpec, noise_scale_MPa
 from calibration.stage1 import KELVIN, MAX_STEP, cut_path, jc_values, with_values
 from calibration.tensile_data import GRIP_DISTANCE_MM, TensileCurve
 from material import numba_cache
-from material.params import MPA, Material, load
+from material.params import MPA, Material, from_dict, to_dict
 from material.point import uniaxial_curve
 
 FE_MODEL_VERSION = f"fe-{numba_cache.source_hash()}"  # any kernel edit: new cache keys
 
 
-def fe_forward(params: dict[str, float], condition: dict, options: dict) -> dict:
+def fe_forward(material: dict, condition: dict, options: dict) -> dict:
     """One FE tensile run for the forward runner: JSON in, arrays out.
 
-    params: Johnson–Cook values in edge units over ``options["base"]`` (preset or TOML path);
-    condition: temperature_C, crosshead_mm_per_min, max_strain, thermal; options: base, mesh.
+    material: a parameter set as ``material.params.to_dict`` gives it (extensions included);
+    condition: temperature_C, crosshead_mm_per_min, max_strain, thermal; options: mesh.
     """
     from fem_tensile import TensileCondition, TensileOptions, run_tensile  # noqa: PLC0415
 
-    material = with_values(load(options["base"]), params)
-    res = run_tensile(material, TensileCondition(
+    res = run_tensile(from_dict(material, "forward task"), TensileCondition(
         condition["temperature_C"], condition["crosshead_mm_per_min"],
         condition["max_strain"], condition.get("thermal", "adiabatic")),
         TensileOptions(mesh=options.get("mesh", "coarse")))
     return {"strain_eng": res.strain_eng, "stress_eng_MPa": res.stress_eng_Pa / MPA,
             "temperature_C": res.temperature_K - KELVIN, "completed": res.completed,
             "message": res.message, "steps": res.steps, "wall_s": res.wall_s}
+
+
+def fe_task(material: Material, temperature_C: float, crosshead_mm_per_min: float,
+            max_strain: float, thermal: str, mesh: str) -> ForwardTask:
+    """The ForwardTask of one :func:`fe_forward` run (cache key: the whole parameter set,
+    the condition, the mesh and the kernel sources)."""
+    return ForwardTask("calibration.fe_fit:fe_forward", {
+        "material": to_dict(material),
+        "condition": {"temperature_C": temperature_C,
+                      "crosshead_mm_per_min": crosshead_mm_per_min,
+                      "max_strain": max_strain, "thermal": thermal},
+        "options": {"mesh": mesh}}, FE_MODEL_VERSION)
 
 
 def crosshead_mm_per_min(curve: TensileCurve) -> float:
@@ -127,13 +138,13 @@ def _fe_on_data(result: dict, curve: TensileCurve) -> tuple[np.ndarray, np.ndarr
             reached)
 
 
-def fit_fe(curves: Sequence[TensileCurve], base: Material, base_spec: str,
+def fit_fe(curves: Sequence[TensileCurve], base: Material,
            runner: ForwardRunner, options: FEFitOptions = FEFitOptions(),
            start: dict[str, float] | None = None,
            progress: Callable[[str], None] | None = None) -> FEFit:
     """Joint least squares of ``options.free`` on engineering ``curves`` by defect
-    correction (module docstring). base_spec: how workers load ``base`` (preset name or
-    TOML path); start: initial values (default: base's)."""
+    correction (module docstring). base: everything not fitted; start: initial values
+    (default: base's)."""
     say = progress or (lambda _: None)
     names = tuple(options.free)
     known = jc_values(base)
@@ -151,14 +162,10 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material, base_spec: str,
         return with_values(base, dict(zip(names, map(float, xv), strict=True)))
 
     def fe(xv: np.ndarray) -> list[dict]:
-        tasks = [ForwardTask("calibration.fe_fit:fe_forward", {
-            "params": {k: float(v) for k, v in zip(names, xv, strict=True)},
-            "condition": {"temperature_C": c.temperature_C,
-                          "crosshead_mm_per_min": crosshead_mm_per_min(c),
-                          "max_strain": float(c.strain[-1]), "thermal": options.thermal},
-            "options": {"base": base_spec, "mesh": options.mesh}}, FE_MODEL_VERSION)
-            for c in curves]
-        return runner.map(tasks)
+        mat = material_at(xv)
+        return runner.map([fe_task(mat, c.temperature_C, crosshead_mm_per_min(c),
+                                   float(c.strain[-1]), options.thermal, options.mesh)
+                           for c in curves])
 
     def bar(xv: np.ndarray) -> list[np.ndarray]:
         mat = material_at(xv)

@@ -95,19 +95,28 @@ def read_conditions(spec: str) -> tuple[Condition, ...]:
     return tuple(out)
 
 
-def _fe_curve(material: Material, cond: Condition, thermal: str, n_points: int, mesh: str,
-              record_temperature: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Engineering curve of the FE dog-bone model, resampled on n_points equal strains."""
-    from fem_tensile import TensileCondition, TensileOptions, run_tensile  # noqa: PLC0415
+def _fe_results(material: Material, conditions: Sequence[Condition], thermal: str,
+                mesh: str, runner=None) -> list[dict]:
+    """FE engineering curves of the conditions, on ``runner`` (a ForwardRunner: parallel,
+    cached) or one after another here."""
+    from calibration.fe_fit import fe_forward, fe_task  # noqa: PLC0415 (FE only when asked)
 
-    speed = cond.crosshead_mm_per_min or cond.strain_rate_per_s * 60.0 * 22.0
-    res = run_tensile(material, TensileCondition(cond.temperature_C, speed, cond.max_strain,
-                                                 thermal), TensileOptions(mesh=mesh))
-    if not res.completed:
-        raise InputError(f"FE model failed for {cond.curve_id}: {res.message}")
-    strain = np.linspace(0.0, res.strain_eng[-1], n_points + 1)
-    stress = np.interp(strain, res.strain_eng, res.stress_eng_Pa) / 1e6
-    history = (np.interp(strain, res.strain_eng, res.temperature_K) - KELVIN
+    tasks = [fe_task(material, c.temperature_C,
+                     c.crosshead_mm_per_min or c.strain_rate_per_s * 60.0 * 22.0,
+                     c.max_strain, thermal, mesh) for c in conditions]
+    if runner is not None:
+        return runner.map(tasks)
+    return [fe_forward(**t.kwargs) for t in tasks]
+
+
+def _resample(res: dict, cond: Condition, n_points: int, record_temperature: bool
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """An FE result on n_points + 1 equal engineering strains."""
+    if not res["completed"]:
+        raise InputError(f"FE model failed for {cond.curve_id}: {res['message']}")
+    strain = np.linspace(0.0, res["strain_eng"][-1], n_points + 1)
+    stress = np.interp(strain, res["strain_eng"], res["stress_eng_MPa"])
+    history = (np.interp(strain, res["strain_eng"], res["temperature_C"])
                if record_temperature else None)
     return strain, stress, history
 
@@ -123,20 +132,21 @@ def synthesize(
     record_temperature: bool = False,
     model: str = "point",
     mesh: str = "default",
+    runner=None,
 ) -> list[TensileCurve]:
     """Curves for each condition, with noise: ``model="point"`` gives the material-point
     model's true curves (measure = true), ``model="fe"`` the FE dog-bone's engineering curves
-    (measure = engineering)."""
+    (measure = engineering; on ``runner``, a ForwardRunner, when given)."""
     if not 0 <= noise < 0.5:
         raise InputError(f"--noise: expected a fraction in [0, 0.5), got {noise}")
     if model not in ("point", "fe"):
         raise InputError(f"--model: expected 'point' or 'fe', got {model!r}")
     rng = np.random.default_rng(seed)
     curves = []
-    for cond in conditions:
-        if model == "fe":
-            strain, stress, history = _fe_curve(material, cond, thermal, n_points, mesh,
-                                                record_temperature)
+    fe = _fe_results(material, conditions, thermal, mesh, runner) if model == "fe" else None
+    for k, cond in enumerate(conditions):
+        if fe is not None:
+            strain, stress, history = _resample(fe[k], cond, n_points, record_temperature)
             stress = stress * (1.0 + noise * rng.standard_normal(stress.size))
             curves.append(TensileCurve(
                 curve_id=cond.curve_id, temperature_C=cond.temperature_C,

@@ -58,7 +58,7 @@ def test_fe_in_the_loop_recovers_table7_from_synthetic_fe_curves(table7, tmp_pat
                         thermal="adiabatic", noise=0.01, seed=3, n_points=120, model="fe",
                         mesh="coarse")
     with ForwardRunner(tmp_path / "cache", n_workers=0, progress=False) as runner:
-        fit = fit_fe(curves, table7, "table7", runner,
+        fit = fit_fe(curves, table7, runner,
                      FEFitOptions(free=("A_MPa", "B_MPa", "n", "C")),
                      start={"A_MPa": 15.0, "B_MPa": 60.0, "n": 2.9, "C": 0.2})
     assert fit.converged
