@@ -2,7 +2,8 @@
 
     python bench/tensile.py [--json] [--mesh default] [--crosshead-mm-per-min 10]
 
-Prints wall time, load steps and Newton iterations (target: under 60 s on 2 cores). The first
+Prints wall time, load steps, quasi-Newton iterations (each a residual evaluation and a
+solve) and tangent factorizations (target: under 60 s on 2 cores). The first
 call compiles the Numba kernels (cached on disk): a warm-up run on the bar comes first and is
 not counted.
 """
@@ -39,6 +40,7 @@ def main() -> None:
         "crosshead_mm_per_min": args.crosshead_mm_per_min, "max_strain": args.max_strain,
         "completed": r.completed, "strain_reached": float(r.strain_eng[-1]),
         "wall_s": round(wall, 2), "load_steps": r.steps, "newton_iterations": r.newton_iterations,
+        "tangent_factorizations": r.tangent_factorizations,
         "s_per_newton_iteration": round(wall / max(r.newton_iterations, 1), 4),
         "threads": numba.get_num_threads(), "cpus": os.cpu_count(), "target_wall_s": 60,
     }

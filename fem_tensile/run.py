@@ -73,6 +73,7 @@ class TensileResult:
     completed: bool
     message: str
     fields: dict = field(default_factory=dict)  # eng strain -> meshio.Mesh
+    tangent_factorizations: int = 0  # of converged and failed attempts alike
 
     def csv(self) -> str:
         rows = ["strain_eng,stress_eng_MPa,strain_true,stress_true_MPa,temperature_C"]
@@ -164,4 +165,5 @@ def run_tensile(material: Material, condition: TensileCondition,
         completed, message = False, str(exc)
     steps, iters = stepper.steps, stepper.newton_iterations
     arr = np.array(rows)
-    return TensileResult(*arr.T, steps, iters, time.perf_counter() - t0, completed, message, fields)
+    return TensileResult(*arr.T, steps, iters, time.perf_counter() - t0, completed, message, fields,
+                         stepper.factorizations)

@@ -1,9 +1,12 @@
-"""Quasi-static load stepping: Newton on the consistent tangent with adaptive step cutting.
+"""Quasi-static load stepping: BFGS-corrected Newton on the consistent tangent with adaptive
+step cutting.
 
 The crosshead displacement is the load parameter. Each step predicts the displacement field by
 extrapolating the last converged increment (a travelling neck moves smoothly), then iterates
-Newton. A step that does not converge in ``max_newton`` iterations, diverges, or inverts an
-element is halved; after ``max_cuts`` halvings in a row the run stops with
+quasi-Newton (see :meth:`LoadStepper._newton`). A step that does not converge within
+``max_newton`` factorizations or ``max_iterations`` iterations, stalls, diverges, or inverts an
+element is halved; so is a step whose predictor yields more than ``max_new_yield`` of the points
+at once (the yield corner). After ``max_cuts`` halvings in a row the run stops with
 :class:`ConvergenceError`, keeping everything computed so far. Steps grow again by ``grow``
 after easy convergence, but only ``hold_after_cut`` steps after the last cut.
 
@@ -26,6 +29,8 @@ from fem_tensile.fbar import element_system
 from fem_tensile.specimen import Specimen
 from material import layout
 
+_YIELD_CORNER = "yield corner"  # _newton's answer for a step rejected on its predictor
+
 
 class ConvergenceError(RuntimeError):
     """Newton would not converge even after step cutting."""
@@ -39,11 +44,22 @@ class ConvergenceError(RuntimeError):
 class SolverOptions:
     first_step_strain: float = 0.004  # engineering strain of the first increment
     max_step_strain: float = 0.05  # 0.02 changes the curve by < 0.4 % (docs/fem_tensile.md)
-    max_newton: int = 8  # converging steps take 2-5; more means a switch between regimes
+    max_newton: int = 8  # tangent factorizations per step
+    max_iterations: int = 40  # quasi-Newton iterations (residual evaluations + solves) per step
+    bfgs_memory: int = 20
+    refactor_ratio: float = 0.5  # refactorize after an iteration reducing the residual less
     max_cuts: int = 10
     grow: float = 1.5
-    easy_iterations: int = 4  # grow the step after converging in at most this many
-    stall_iterations: int = 4  # give up when the residual has not fallen 10x by then
+    easy_iterations: int = 10  # grow the step after converging in at most this many
+    easy_factorizations: int = 3  # ... with at most this many tangent factorizations
+    stall_iterations: int = 4  # factorizations: give up when the residual has not fallen 10x
+    min_alpha: float = 1.0 / 16.0  # smallest line-search fraction
+    # start each step on the last step's factorization: measured slower (a stale tangent
+    # needs ~2 BFGS iterations per decade of residual, 765 against 517 residual evaluations
+    # to 35 % strain), so off
+    reuse_factorization: bool = False
+    max_new_yield: float = 0.2  # share of points newly yielding in a step's predictor ...
+    new_yield_min_step: float = 1e-4  # ... above which a step larger than this is halved
     max_heating_K: float = 1.0  # most heating of any point in one step
     hold_after_cut: int = 3  # converged steps at the cut size before growing again
     rtol: float = 1e-6  # residual norm relative to the reaction-force norm
@@ -102,6 +118,7 @@ class LoadStepper:
     temperature_at: Callable[[float], float] | None = None  # prescribed: T(eng strain)
     steps: int = 0  # converged steps of the last run
     newton_iterations: int = 0
+    factorizations: int = 0
 
     def _free(self) -> np.ndarray:
         mask = np.ones(self.disc.n_dofs, bool)
@@ -124,13 +141,24 @@ class LoadStepper:
         delta, last_du, last_step = 0.0, np.zeros(disc.n_dofs), 0.0
         target = max_strain * spec.gauge_length_m
         step = opt.first_step_strain * spec.gauge_length_m
-        self.steps = self.newton_iterations = cuts = 0
+        self.steps = self.newton_iterations = self.factorizations = cuts = 0
         calm = 0  # steps to hold the step size after a cut: re-growing at once fails again
+        lu = None  # the factorized tangent the last converged step ended with
+        self._flowing = np.zeros((nel, nq), bool)  # points that flowed in the last step
         while delta < target * (1 - 1e-12):
-            step = min(step, target - delta, opt.max_step_strain * spec.gauge_length_m)
+            step = min(step, opt.max_step_strain * spec.gauge_length_m)
+            if target - delta < 1.5 * step:
+                # the rest in one step or two equal ones, never a sliver: a tiny last step
+                # shifts the last stress point by up to 0.2 % (rate from a short increment)
+                step = target - delta if target - delta <= step else 0.5 * (target - delta)
             guess = u + (last_du * (step / last_step) if last_step > 0 else 0.0)
             guess[spec.pulled_dofs] = delta + step
-            result = self._newton(guess, state, step, free)
+            result = self._newton(guess, state, step, free,
+                                  lu if opt.reuse_factorization else None)
+            if result is _YIELD_CORNER:  # halved before any iteration; no cut counted: the
+                step *= 0.5              # step floor new_yield_min_step bounds these
+                calm = opt.hold_after_cut
+                continue
             if result is None:
                 cuts += 1
                 if cuts > opt.max_cuts:
@@ -141,7 +169,8 @@ class LoadStepper:
                 step *= 0.5
                 calm = opt.hold_after_cut
                 continue
-            u_new, new_state, force, iters = result
+            u_new, new_state, force, iters, facts, lu = result
+            self._flowing = new_state.eps_p > state.eps_p
             heating = float(np.max(new_state.T - state.T))
             self.steps += 1
             self.newton_iterations += iters
@@ -154,14 +183,22 @@ class LoadStepper:
                 # the return lags T by a step: keep each step's heating small where thermal
                 # softening (theta > theta_trans) can localize the neck
                 step *= max(0.25, opt.max_heating_K / heating)
-            elif iters <= opt.easy_iterations and calm < 0:
+            elif (iters <= opt.easy_iterations and facts <= opt.easy_factorizations
+                  and calm < 0):
                 step *= min(opt.grow, opt.max_heating_K / max(heating, 1e-12))
 
-    def _newton(self, u: np.ndarray, state: PointState, step: float, free: np.ndarray):
-        """Newton with a backtracking line search on the residual norm.
+    def _newton(self, u: np.ndarray, state: PointState, step: float, free: np.ndarray,
+                lu=None):
+        """Quasi-Newton (BFGS on a factorized consistent tangent) with a backtracking line
+        search on the residual norm. Returns (u, state, force, iterations, factorizations,
+        factorization) or None.
 
-        At the onset of necking the equilibrium path turns; full Newton steps then overshoot
-        and oscillate, which halving the correction (up to 1/16) cures.
+        A factorization costs about 4-8 cheap iterations (0.2 s SuperLU + 0.1-0.17 s tangent
+        against 0.035-0.075 s residual + 0.01 s triangular solves, default mesh), so the tangent is
+        factorized once and corrected by BFGS updates (Matthies & Strang 1979); it is
+        refactorized at the current point when an iteration reduces the residual by less than
+        ``refactor_ratio`` or the line search fails. At the onset of necking the equilibrium
+        path turns; full steps then overshoot, which halving the correction (to 1/16) cures.
         """
         opt, spec = self.options, self.specimen
         dt = step / self.speed_m_per_s
@@ -169,39 +206,86 @@ class LoadStepper:
         if self.temperature_at is not None:
             T_step = np.full_like(state.T, self.temperature_at(
                 (u[spec.pulled_dofs[0]]) / spec.gauge_length_m))
-        ev = self._evaluate(u.copy(), state, dt, T_step, free, True)
-        likely_done = False
-        res_first = ev.res if ev is not None else np.inf
-        for it in range(1, opt.max_newton + 1):
-            if ev is None:
-                return None
-            du = self._solve(ev, free)
+        ev = self._evaluate(u.copy(), state, dt, T_step, free, lu is None)
+        if ev is None:
+            return None
+        # The yield corner: near 11.7 % at 10 mm/min the whole gauge turns plastic within
+        # 1e-4 strain, at the rate kink (plastic rate ~ eps0). A step whose predictor yields
+        # a large share of the points at once never converged there (measured: >= 24 % of the
+        # points failed, <= 12 % converged) and costs 6-40 evaluations to find that out; one
+        # evaluation finds it here. Not below new_yield_min_step: a homogeneous bar yields all
+        # its points at once at any step size.
+        new_yield = float(np.mean((ev.eps_p > state.eps_p) & ~self._flowing))
+        if (new_yield > opt.max_new_yield
+                and step > opt.new_yield_min_step * spec.gauge_length_m):
+            return _YIELD_CORNER
+        res_first = ev.res
+        pairs, factorizations = [], 0
+        for it in range(1, opt.max_iterations + 1):
+            if lu is None:
+                if factorizations >= opt.max_newton:
+                    return None
+                if ev.K_e is None:
+                    ev = self._evaluate(ev.u, state, dt, T_step, free, True)
+                    if ev is None:
+                        return None
+                lu = self._factorize(ev, free)
+                if lu is None:
+                    return None
+                factorizations += 1
+                self.factorizations += 1
+                pairs = []
+            du = self._direction(lu, pairs, ev.R[free])
             if du is None:
                 return None
             alpha = 1.0
             while True:
                 u_try = ev.u.copy()
                 u_try[free] += alpha * du
-                # Near quadratic convergence the next residual is usually the last one: skip
-                # the tangent (2/3 of the element cost) and compute it only if needed.
-                trial = self._evaluate(u_try, state, dt, T_step, free,
-                                       not (likely_done and alpha == 1.0))
+                trial = self._evaluate(u_try, state, dt, T_step, free, False)
                 if trial is not None and (trial.res < ev.res or trial.res <= trial.target):
                     break
                 alpha *= 0.5
-                if alpha < 1.0 / 16.0:
-                    return None
+                if alpha < opt.min_alpha:
+                    trial = None
+                    break
+            if trial is None:
+                if pairs or ev.K_e is None:
+                    lu = None  # a stale tangent misled the search: refactorize here
+                    continue
+                return None
             if trial.res <= trial.target:
-                return self._commit(trial, state, T_step, dt, it)
-            if trial.K_e is None:
-                trial = self._evaluate(u_try, state, dt, T_step, free, True)
-                if trial is None:
-                    return None
-            likely_done = trial.res < 0.1 * ev.res and trial.res**2 / ev.res < trial.target
-            if it >= opt.stall_iterations and trial.res > 0.1 * res_first:
-                return None  # not converging: a smaller step is cheaper than more iterations
+                return (*self._commit(trial, state, T_step, dt, it), factorizations, lu)
+            s = alpha * du
+            y = trial.R[free] - ev.R[free]
+            sy = float(s @ y)
+            if sy > 1e-12 * np.linalg.norm(s) * np.linalg.norm(y):
+                pairs.append((s, y, 1.0 / sy))
+                if len(pairs) > opt.bfgs_memory:
+                    pairs.pop(0)
+            if trial.res > opt.refactor_ratio * ev.res:
+                lu = None
+            if (factorizations >= opt.stall_iterations and trial.res > 0.1 * res_first
+                    or factorizations >= 2 and trial.res > 0.5 * res_first):
+                # not converging: a smaller step is cheaper than more iterations (at the
+                # yield corner a failing step hovers at its first residual; quit it early)
+                return None
             ev = trial
         return None
+
+    @staticmethod
+    def _direction(lu, pairs, R: np.ndarray) -> np.ndarray | None:
+        """-H R with H the BFGS inverse (two-loop recursion) on the factorized tangent."""
+        q = -R
+        alphas = []
+        for s, y, rho in reversed(pairs):
+            a = rho * float(s @ q)
+            q = q - a * y
+            alphas.append(a)
+        r = lu.solve(q)
+        for (s, y, rho), a in zip(pairs, reversed(alphas), strict=True):
+            r = r + s * (a - rho * float(y @ r))
+        return r if np.all(np.isfinite(r)) else None
 
     def _evaluate(self, u, state, dt, T_step, free, with_tangent) -> _Evaluation | None:
         disc, spec = self.disc, self.specimen
@@ -215,15 +299,14 @@ class LoadStepper:
         return _Evaluation(u, R, float(np.linalg.norm(R[free])), float(target),
                            K_e if with_tangent else None, cp, ee, ep, tau)
 
-    def _solve(self, ev: _Evaluation, free: np.ndarray) -> np.ndarray | None:
+    def _factorize(self, ev: _Evaluation, free: np.ndarray):
         K = self.disc.assemble(ev.K_e)[free][:, free]
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("error", spla.MatrixRankWarning)
-                du = spla.spsolve(K.tocsc(), -ev.R[free])
+                return spla.splu(K.tocsc())
         except (RuntimeError, spla.MatrixRankWarning):  # singular: no strength left
             return None
-        return du if np.all(np.isfinite(du)) else None
 
     def _commit(self, ev: _Evaluation, state: PointState, T_step, dt, iters):
         spec, u, ep, tau, R = self.specimen, ev.u, ev.eps_p, ev.tau, ev.R
