@@ -89,13 +89,13 @@ def cmd_synth(args: argparse.Namespace) -> None:
                                    args.max_strain) for c in conditions)
     kwargs = {"n_points": args.points, "record_temperature": args.record_temperature,
               "model": args.model, "mesh": args.mesh}
-    if args.model == "fe" and args.workers != 0:
-        import tempfile  # noqa: PLC0415
-
+    if args.model == "fe":
         from calibration.forward import ForwardRunner  # noqa: PLC0415
 
-        with tempfile.TemporaryDirectory() as cache, ForwardRunner(
-                cache, n_workers=args.workers) as runner:
+        # a lasting cache: a run that is stopped or fails keeps the FE runs it finished
+        cache = Path(args.cache or Path(os.environ.get("XDG_CACHE_HOME")
+                                        or Path.home() / ".cache") / "ionoheal" / "forward")
+        with ForwardRunner(cache, n_workers=args.workers) as runner:
             out = write_synthetic(Path(args.out), mat, conditions, args.thermal, args.noise,
                                   args.seed, runner=runner, **kwargs)
     else:
@@ -373,6 +373,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None,
                    help="with --model fe: Dask LocalCluster workers for the FE runs (default "
                    "one per core; 0: one after another in this process)")
+    p.add_argument("--cache", default=None,
+                   help="with --model fe: folder of finished FE runs (default "
+                   "$XDG_CACHE_HOME/ionoheal/forward), reused by a rerun")
     p.add_argument("--record-temperature", action="store_true",
                    help="write the model temperature as the curves' temperature_C column")
     p.add_argument("--extension", action="append", metavar="NAME[:coef=value,...]")

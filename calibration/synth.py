@@ -111,8 +111,10 @@ def _fe_results(material: Material, conditions: Sequence[Condition], thermal: st
 
 def _resample(res: dict, cond: Condition, n_points: int, record_temperature: bool
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """An FE result on n_points + 1 equal engineering strains."""
-    if not res["completed"]:
+    """An FE result on n_points + 1 equal engineering strains, up to where it got: a run
+    that stopped early gives a curve that ends there, as a test ends at break (data-format
+    §1); the dataset's comment says which and why (see synthesize's ``notes``)."""
+    if res["strain_eng"][-1] < 0.05 * cond.max_strain:
         raise InputError(f"FE model failed for {cond.curve_id}: {res['message']}")
     strain = np.linspace(0.0, res["strain_eng"][-1], n_points + 1)
     stress = np.interp(strain, res["strain_eng"], res["stress_eng_MPa"])
@@ -133,6 +135,7 @@ def synthesize(
     model: str = "point",
     mesh: str = "default",
     runner=None,
+    notes: list[str] | None = None,
 ) -> list[TensileCurve]:
     """Curves for each condition, with noise: ``model="point"`` gives the material-point
     model's true curves (measure = true), ``model="fe"`` the FE dog-bone's engineering curves
@@ -147,6 +150,9 @@ def synthesize(
     for k, cond in enumerate(conditions):
         if fe is not None:
             strain, stress, history = _resample(fe[k], cond, n_points, record_temperature)
+            if not fe[k]["completed"] and notes is not None:
+                notes.append(f"{cond.curve_id} ends at engineering strain {strain[-1]:.4g}: "
+                             f"{fe[k]['message']}")
             stress = stress * (1.0 + noise * rng.standard_normal(stress.size))
             curves.append(TensileCurve(
                 curve_id=cond.curve_id, temperature_C=cond.temperature_C,
@@ -183,7 +189,10 @@ def describe(material: Material, thermal: str, noise: float, seed: int,
 
 def write_synthetic(out: Path, material: Material, conditions: Sequence[Condition],
                     thermal: str, noise: float, seed: int, **kwargs) -> Path:
-    curves = synthesize(material, conditions, thermal, noise, seed, **kwargs)
+    notes: list[str] = []
+    curves = synthesize(material, conditions, thermal, noise, seed, notes=notes, **kwargs)
     label = describe(material, thermal, noise, seed, kwargs.get("model", "point"),
                      kwargs.get("mesh", "default"))
-    return write_tensile_dataset(out, curves, label)
+    for line in notes:
+        print(f"ionoheal synth: note: {line}")
+    return write_tensile_dataset(out, curves, "\n".join([label, *notes]))

@@ -79,3 +79,27 @@ def test_calibrate_joint_refuses_true_curves_with_one_line(tmp_path, table7) -> 
     assert out.returncode == 2 and "Traceback" not in out.stderr
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "expected measure 'engineering'" in lines[0]
+
+
+class _FakeRunner:
+    """Stands in for a ForwardRunner: returns prepared FE results."""
+
+    def __init__(self, results):
+        self.results = results
+
+    def map(self, tasks):
+        assert len(tasks) == len(self.results)
+        return self.results
+
+
+def test_synth_keeps_an_fe_curve_that_stopped_early_and_says_so(table7) -> None:
+    e = np.linspace(0.0, 0.9, 46)
+    stopped = {"strain_eng": e, "stress_eng_MPa": 5.0 + e, "temperature_C": 60.0 + 0 * e,
+               "completed": False, "message": "Newton did not converge at 0.9"}
+    notes: list[str] = []
+    curves = synthesize(table7, [crosshead(60, 10, 1.5)], thermal="adiabatic", noise=0.0,
+                        model="fe", runner=_FakeRunner([stopped]), notes=notes, n_points=90)
+    assert curves[0].strain[-1] == pytest.approx(0.9)
+    np.testing.assert_allclose(curves[0].stress_MPa, 5.0 + curves[0].strain, rtol=1e-12)
+    assert notes == ["T60C_10mmpmin ends at engineering strain 0.9: Newton did not converge "
+                     "at 0.9"]
