@@ -42,7 +42,7 @@ from material import numba_cache
 from material.params import MPA, Material, from_dict, to_dict
 from material.point import uniaxial_curve
 
-FE_MODEL_VERSION = f"fe-{numba_cache.source_hash()}"  # any kernel edit: new cache keys
+FE_MODEL_VERSION = f"fe-{numba_cache.SOURCE_HASH}"  # any kernel edit: new cache keys
 
 
 def fe_forward(material: dict, condition: dict, options: dict) -> dict:

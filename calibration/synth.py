@@ -17,7 +17,12 @@ from pathlib import Path
 import numpy as np
 
 from calibration.errors import InputError
-from calibration.tensile_data import TensileCurve, crosshead_to_rate, write_tensile_dataset
+from calibration.tensile_data import (
+    GRIP_DISTANCE_MM,
+    TensileCurve,
+    crosshead_to_rate,
+    write_tensile_dataset,
+)
 from material.params import Material
 from material.point import strain_path, uniaxial_curve
 
@@ -32,6 +37,11 @@ class Condition:
     strain_rate_per_s: float
     crosshead_mm_per_min: float | None = None
     max_strain: float = 1.0
+
+    @property
+    def speed_mm_per_min(self) -> float:
+        """The crosshead speed, given or from the rate over the 22 mm grip distance."""
+        return self.crosshead_mm_per_min or self.strain_rate_per_s * 60.0 * GRIP_DISTANCE_MM
 
     @property
     def curve_id(self) -> str:
@@ -101,9 +111,8 @@ def _fe_results(material: Material, conditions: Sequence[Condition], thermal: st
     cached) or one after another here."""
     from calibration.fe_fit import fe_forward, fe_task  # noqa: PLC0415 (FE only when asked)
 
-    tasks = [fe_task(material, c.temperature_C,
-                     c.crosshead_mm_per_min or c.strain_rate_per_s * 60.0 * 22.0,
-                     c.max_strain, thermal, mesh) for c in conditions]
+    tasks = [fe_task(material, c.temperature_C, c.speed_mm_per_min, c.max_strain, thermal,
+                     mesh) for c in conditions]
     if runner is not None:
         return runner.map(tasks)
     return [fe_forward(**t.kwargs) for t in tasks]

@@ -29,11 +29,14 @@ def source_hash() -> str:
     return digest.hexdigest()[:16]
 
 
+SOURCE_HASH = source_hash()  # once per process: the forward-run cache keys use it too
+
+
 def configure() -> None:
     if "NUMBA_CACHE_DIR" in os.environ:
         return
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    os.environ["NUMBA_CACHE_DIR"] = str(base / "ionoheal" / "numba" / source_hash())
+    os.environ["NUMBA_CACHE_DIR"] = str(base / "ionoheal" / "numba" / SOURCE_HASH)
     from numba.core import config  # noqa: PLC0415 (after the variable is set)
 
     config.reload_config()
