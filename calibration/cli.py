@@ -235,10 +235,23 @@ def cmd_diagnose(args: argparse.Namespace) -> None:
         if not args.quiet:
             print(f"diagnose: {line}", file=sys.stderr, flush=True)
 
-    diagnosis = Diagnoser(dataset, params.load(args.params), args.folds, progress).run()
+    base = params.load(args.params)
+    if all(c.measure == "engineering" for c in dataset.curves):
+        from calibration.fe_baseline import FEBaseline  # noqa: PLC0415
+        from calibration.fe_fit import FEFitOptions  # noqa: PLC0415
+        from calibration.forward import ForwardRunner  # noqa: PLC0415
+
+        cache = Path(args.cache) if args.cache else out / "forward-cache"
+        with ForwardRunner(cache, scheduler=args.scheduler, n_workers=args.workers,
+                           progress=not args.quiet, log_path=out / "forward-log.jsonl"
+                           ) as runner:
+            fe = FEBaseline(runner, FEFitOptions(mesh=args.mesh))
+            diagnosis = Diagnoser(dataset, base, args.folds, progress, fe=fe).run()
+    else:
+        diagnosis = Diagnoser(dataset, base, args.folds, progress).run()
     write_diagnosis(diagnosis, out, dataset.comment)
-    base = diagnosis.baseline.heldout_rmse_MPa
-    print(f"baseline johnson_cook: held-out RMSE {base:.4f} MPa")
+    heldout = diagnosis.baseline.heldout_rmse_MPa
+    print(f"baseline johnson_cook: held-out RMSE {heldout:.4f} MPa")
     for f in diagnosis.findings or ():
         print(f"finding {f.effect} (covariate {f.covariate}): gain {f.gain:.2f}")
     if not diagnosis.findings:
@@ -418,12 +431,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("diagnose", help="what Johnson–Cook gets wrong in a tensile dataset, "
                        "which extension explains it, and the held-out gain")
-    p.add_argument("data", help="tensile data directory (data-format §1), measure = true")
+    p.add_argument("data", help="tensile data directory (data-format §1): measure = true "
+                   "(material-point baseline) or engineering (FE baseline)")
     p.add_argument("--out", required=True)
     p.add_argument("--params", default="table7",
                    help="set giving E(T), nu, theta_melt, eps0 and the starting values")
     p.add_argument("--folds", type=int, default=5,
                    help="cross-validation folds over test conditions (0: leave one out)")
+    p.add_argument("--mesh", choices=("coarse", "default", "fine"), default="default",
+                   help="FE mesh of the baseline for engineering curves")
+    p.add_argument("--cache", default=None,
+                   help="finished FE runs (default: OUT/forward-cache)")
+    p.add_argument("--scheduler", default=None,
+                   help="address of an existing Dask scheduler (default: a LocalCluster)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="LocalCluster workers (default: one per core; 0: no Dask)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=cmd_diagnose)
 

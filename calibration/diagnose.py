@@ -36,9 +36,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.stats import chi2 as chi2_dist
 
-from calibration.candidates import CANDIDATES
+from calibration.candidates import CANDIDATES, SELF_HEATING
 from calibration.diagnosis_text import explain, model_of
 from calibration.errors import InputError
+from calibration.fe_baseline import FEBaseline, engineering_baseline, fe_check
 from calibration.point_fit import ModelSpec, PointFit, PointModel
 from calibration.residuals import COVARIATES, Structure, structure
 from calibration.tensile_data import TensileDataset
@@ -90,6 +91,9 @@ class Diagnosis:
     findings: list[Finding]
     folds: list[list[int]]
     log: list[dict]
+    candidates: list[str] = field(default_factory=lambda: sorted(CANDIDATES))
+    measure: str = "true"
+    fe: dict | None = None  # the FE baseline's fit and check (engineering curves)
 
 
 def condition_folds(curves: Sequence, folds: int) -> list[list[int]]:
@@ -118,30 +122,45 @@ class Diagnoser:
     """Fits, held-out predictions and the selection of one diagnosis."""
 
     def __init__(self, dataset: TensileDataset, base: Material, folds: int = DEFAULT_FOLDS,
-                 progress: Callable[[str], None] | None = None, threads: int | None = None):
-        for c in dataset.curves:
-            if c.measure != "true":
-                raise InputError(
-                    f"diagnose: curve {c.curve_id!r} has measure {c.measure!r}: expected "
-                    "'true' (the material-point baseline); the FE-in-the-loop baseline for "
-                    "engineering curves is not built yet", file=str(dataset.root))
+                 progress: Callable[[str], None] | None = None, threads: int | None = None,
+                 fe: FEBaseline | None = None):
+        """fe: the FE model for engineering curves (required for them, unused for true
+        curves)."""
         self.dataset, self.base = dataset, base
-        self.model = PointModel(dataset.curves, threads)
-        self.folds = condition_folds(dataset.curves, folds)
         self.progress = progress or (lambda _: None)
+        self.fe, self.engineering = fe, None
+        measures = sorted({c.measure for c in dataset.curves})
+        if measures == ["true"]:
+            self.curves = dataset.curves
+            self.model = PointModel(self.curves, threads)
+            self.candidates = sorted(CANDIDATES)
+        elif measures == ["engineering"]:
+            if fe is None:
+                raise InputError("diagnose: engineering curves need the FE baseline; no FE "
+                                 "runner was given", file=str(dataset.root))
+            self.engineering = engineering_baseline(dataset.curves, base, fe, self.progress)
+            self.curves = self.engineering.curves
+            self.base = self.engineering.fit.material  # E, eps0, ... and the start values
+            self.model = PointModel(self.curves, threads, self.engineering.paths)
+            self.candidates = sorted(n for n in CANDIDATES if n != SELF_HEATING.name)
+        else:
+            raise InputError(f"diagnose: the curves mix measures {' and '.join(measures)}: "
+                             "expected one measure in a dataset (true: material-point "
+                             "baseline; engineering: FE baseline)", file=str(dataset.root))
+        self.folds = condition_folds(self.curves, folds)
         self.log: list[dict] = []
-        self.n_points = sum(c.strain.size for c in dataset.curves)
+        self.n_points = sum(c.strain.size for c in self.curves)
 
     def evaluate(self, spec: ModelSpec, x0: np.ndarray | None = None) -> Evaluated:
         fit = self.model.fit(spec, self.base, x0=x0, tol=FIT_TOL)
-        out = self.model.run(fit.material, range(len(self.dataset.curves)),
+        out = self.model.run(fit.material, range(len(self.curves)),
                              fit.heating)
         model = [s for s, _ in out]
         eps_p = [e for _, e in out]
-        res = [m - c.stress_MPa for m, c in zip(model, self.dataset.curves, strict=True)]
+        res = [m - c.stress_MPa for m, c in zip(model, self.curves, strict=True)]
         z = [r / s for r, s in zip(res, self.model.sigma, strict=True)]
         ev = Evaluated(fit, _rms(res), [_rms([r]) for r in res], model_MPa=model,
-                       eps_p=eps_p, structure=structure(self.dataset.curves, z, eps_p))
+                       eps_p=eps_p, structure=structure(self.curves, z, eps_p))
         self.log.append({"event": "fit", "model": spec.name, "chi2": round(fit.chi2, 3),
                          "rmse_MPa": round(ev.rmse_MPa, 5), "nfev": fit.nfev,
                          "values": fit.values})
@@ -153,7 +172,7 @@ class Diagnoser:
         """Held-out predictions of every curve (once), and their pooled RMSE."""
         if ev.heldout_rmse_MPa is not None:
             return ev
-        n = len(self.dataset.curves)
+        n = len(self.curves)
         predicted: list[np.ndarray | None] = [None] * n
         for fold in self.folds:
             train = [i for i in range(n) if i not in fold]
@@ -161,7 +180,7 @@ class Diagnoser:
                                  max_nfev=FOLD_MAX_NFEV, tol=FOLD_TOL)
             for i, (s, _) in zip(fold, self.model.run(fit.material, fold, fit.heating),
                                  strict=True):
-                predicted[i] = s - self.dataset.curves[i].stress_MPa
+                predicted[i] = s - self.curves[i].stress_MPa
         ev.heldout_MPa = predicted  # type: ignore[assignment]
         ev.heldout_rmse_MPa = _rms(predicted)  # type: ignore[arg-type]
         self.log.append({"event": "heldout", "model": ev.fit.spec.name,
@@ -185,7 +204,7 @@ class Diagnoser:
         return p, drop > k * math.log(self.n_points)
 
     def run(self) -> Diagnosis:
-        names = sorted(CANDIDATES)
+        names = self.candidates
         baseline = self.heldout(self.evaluate(ModelSpec()))
         current, chosen = baseline, []
         single: dict[str, Evaluated] = {}
@@ -227,8 +246,28 @@ class Diagnoser:
                 p_values[name]))
         findings.extend(self.unexplained(current, baseline))
         findings.sort(key=lambda f: -f.gain)
-        return Diagnosis(str(self.dataset.root), self.dataset.curves, baseline, current,
-                         findings, self.folds, self.log)
+        return Diagnosis(str(self.dataset.root), self.curves, baseline, current,
+                         findings, self.folds, self.log, names,
+                         "true" if self.engineering is None else "engineering",
+                         self.fe_summary(current))
+
+    def fe_summary(self, final: Evaluated) -> dict | None:
+        """The FE fit of the baseline, and the FE model's own RMSE at the final model's
+        values when that has extensions (in sample: one FE run per curve)."""
+        if self.engineering is None:
+            return None
+        fit = self.engineering.fit
+        out = {"mesh": self.fe.options.mesh, "thermal": self.fe.options.thermal,
+               "converged": fit.converged, "iterations": len(fit.iterations) - 1,
+               "fe_runs": fit.fe_runs, "values": fit.values, "std_errors": fit.std_errors,
+               "fe_rmse_MPa": fit.iterations[-1]["fe_rmse_MPa"],
+               "dropped_points": self.engineering.dropped_points}
+        if final.fit.spec.extensions:
+            self.progress(f"FE check of {final.fit.spec.name}")
+            out["fe_check"] = {"model": final.fit.spec.name, "fe_rmse_MPa": fe_check(
+                self.dataset.curves, final.fit.material, self.fe)}
+            self.log.append({"event": "fe_check", **out["fe_check"]})
+        return out
 
     def unexplained(self, final: Evaluated, baseline: Evaluated) -> list[Finding]:
         """A covariate along which the final model still leaves significant structure."""
@@ -251,9 +290,11 @@ def _rms(arrays: Sequence[np.ndarray]) -> float:
 
 
 def diagnose(dataset: TensileDataset, base: Material, folds: int = DEFAULT_FOLDS,
-             progress: Callable[[str], None] | None = None) -> Diagnosis:
-    """Run the whole diagnosis (module docstring) on a dataset of true curves."""
-    return Diagnoser(dataset, base, folds, progress).run()
+             progress: Callable[[str], None] | None = None,
+             fe: FEBaseline | None = None) -> Diagnosis:
+    """Run the whole diagnosis (module docstring); fe: the FE model, for engineering
+    curves."""
+    return Diagnoser(dataset, base, folds, progress, fe=fe).run()
 
 
 def to_json(d: Diagnosis) -> dict:
@@ -284,5 +325,6 @@ def to_json(d: Diagnosis) -> dict:
                      "rmse_MPa": ext.rmse_MPa, "heldout_rmse_MPa": ext.heldout_rmse_MPa,
                      "residual_structure": [s.as_dict() for s in ext.structure.values()]},
         "method": {"folds": [[d.curves[i].curve_id for i in f] for f in d.folds],
-                   "alpha": ALPHA, "candidates": sorted(CANDIDATES)},
+                   "alpha": ALPHA, "candidates": d.candidates, "measure": d.measure,
+                   **({"fe_baseline": d.fe} if d.fe else {})},
     }

@@ -50,7 +50,7 @@ def _finding_section(d: Diagnosis, k: int, f: Finding, figure: str) -> str:
         f"{f.evaluated.heldout_rmse_MPa:.4f} MPa with this extension alone: gain "
         f"{f.gain:.2f}; added to the findings before it, gain {f.marginal_gain:.2f}. "
         f"Likelihood-ratio p-value {f.p_value:.1e} (threshold "
-        f"{ALPHA / len(CANDIDATES):.0e}).",
+        f"{ALPHA / len(d.candidates):.0e}).",
         "", f"![{f.effect}]({figure})", ""])
 
 
@@ -84,15 +84,39 @@ def report_markdown(d: Diagnosis, figure_names: list[str], comment: str) -> str:
                   f"{base.heldout_rmse_MPa / final.heldout_rmse_MPa:.2f} over the baseline).",
                   "", _values_table(final.fit), "", "What it leaves:", "",
                   _structure_table(final), ""]
+    if d.fe:
+        lines += _fe_section(d)
+    model = ("Material-point model of data-format §2" if d.measure == "true" else
+             "Homogeneous bar plus the FE defect held fixed (calibration/fe_baseline.py)")
     lines += ["## Method", "",
-              "Material-point model of data-format §2; least squares weighted by each point's "
+              f"{model}; least squares weighted by each point's "
               "noise (estimated from second differences of the data); forward selection over "
-              f"the candidates {', '.join(sorted(CANDIDATES))} by likelihood ratio, "
+              f"the candidates {', '.join(d.candidates)} by likelihood ratio, "
               "BIC and held-out RMSE; `gain` = held-out RMSE of the baseline / held-out RMSE "
               "with the finding's extension. Details: docs/diagnose.md.", "",
               "Folds: " + "; ".join(", ".join(d.curves[i].curve_id for i in fold)
                                     for fold in d.folds), ""]
     return "\n".join(lines)
+
+
+def _fe_section(d: Diagnosis) -> list[str]:
+    fe = d.fe
+    lines = ["## FE baseline", "",
+             f"Engineering curves: Johnson–Cook was fitted with the FE dog-bone model "
+             f"(mesh {fe['mesh']}, {fe['thermal']}) in the loop by defect correction, "
+             f"{fe['iterations']} FE iterations, {fe['fe_runs']} FE runs computed "
+             f"({'converged' if fe['converged'] else 'NOT converged'}); FE RMSE at its values "
+             f"{fe['fe_rmse_MPa']:.4f} MPa. Every model above is the homogeneous bar plus "
+             "this fit's FE defect (necking, fillets, crosshead strain), held fixed.", ""]
+    if fe["dropped_points"]:
+        lines += ["Points past the end of the FE run (no defect there), left out: "
+                  + ", ".join(f"{k}: {v}" for k, v in fe["dropped_points"].items()) + ".", ""]
+    if "fe_check" in fe:
+        check = fe["fe_check"]
+        lines += [f"FE check (in sample): the FE model at the values of `{check['model']}` "
+                  f"has RMSE {check['fe_rmse_MPa']:.4f} MPa against "
+                  f"{fe['fe_rmse_MPa']:.4f} MPa at the baseline's.", ""]
+    return lines
 
 
 def write_diagnosis(d: Diagnosis, out: Path, comment: str = "") -> list[Path]:

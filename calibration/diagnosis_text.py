@@ -103,7 +103,7 @@ def explain(d: Diagnosis, f: Finding) -> str:
         return (f"{where(d, f)} After the selected extensions the residuals still follow "
                 f"{s.covariate.replace('_', ' ')} (chi2 = {s.chi2:.1f} on {s.dof} cells, "
                 f"p = {s.p_value:.1e}), and none of the candidates "
-                f"({', '.join(sorted(CANDIDATES))}) explains it.")
+                f"({', '.join(d.candidates)}) explains it.")
     return f"{where(d, f)} Cause: {cause(f)}. {effect_numbers(d, f)}"
 
 

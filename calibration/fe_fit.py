@@ -94,6 +94,11 @@ class BarPath:
         return cls(curve, path, np.expm1(path) / rate, pick)
 
     def stress_eng_MPa(self, material: Material, thermal: str = "adiabatic") -> np.ndarray:
+        return self.run(material, thermal)[0]
+
+    def run(self, material: Material, thermal: str = "adiabatic"
+            ) -> tuple[np.ndarray, np.ndarray]:
+        """Engineering stress [MPa] and plastic strain of the bar at the curve's points."""
         c = self.curve
         history = None
         if c.temperature_history_C is not None:
@@ -101,7 +106,8 @@ class BarPath:
             history = (np.log1p(c.strain), c.temperature_history_C + KELVIN)
         res = uniaxial_curve(material, c.temperature_C + KELVIN, c.strain_rate_per_s,
                              self.true_path, thermal, history, time_s=self.time_s)
-        return res.stress_Pa[self.pick] * np.exp(-self.true_path[self.pick]) / MPA
+        return (res.stress_Pa[self.pick] * np.exp(-self.true_path[self.pick]) / MPA,
+                res.plastic_strain[self.pick])
 
 
 @dataclass(frozen=True)
@@ -129,6 +135,7 @@ class FEFit:
     iterations: list[dict]
     converged: bool
     fe_curves: list[np.ndarray]  # FE stress [MPa] at the data strains, final values
+    fe_reached: list[np.ndarray]  # per curve, the data points the final FE runs reached
 
 
 def _fe_on_data(result: dict, curve: TensileCurve) -> tuple[np.ndarray, np.ndarray]:
@@ -223,7 +230,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
     material = dataclasses.replace(material_at(x), name=f"{base.name}-fe-joint")
     return FEFit(material, jc_values(material), dict(zip(names, map(float, se), strict=True)),
                  cov / np.outer(safe, safe), names, rmse, fe_runs, history, converged,
-                 [f for f, _ in on_data])
+                 [f for f, _ in on_data], masks)
 
 
 class Anderson:

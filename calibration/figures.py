@@ -90,7 +90,7 @@ def finding(d, f, picks: list[int], path: Path) -> Path:
     else:
         for k, i in enumerate(picks):
             c, ep = d.curves[i], d.baseline.eps_p[i]
-            x = ep if f.covariate == "plastic_strain" else c.strain - ep
+            x = ep if f.covariate == "plastic_strain" else _true(d, c.strain) - ep
             keep = ep > 0.002 if f.covariate == "plastic_strain" else ep <= 0.002
             ax_r.plot(x[keep], base[i][keep], ".", ms=3, color=f"C{k}",
                       label=f"baseline, {c.curve_id}")
@@ -108,10 +108,14 @@ def finding(d, f, picks: list[int], path: Path) -> Path:
                   label=f"{c.curve_id}: baseline")
         ax_c.plot(c.strain, c.stress_MPa + ext[i], "-", color=f"C{k}", lw=1,
                   label=f"{c.curve_id}: {label_ext}")
-    ax_c.set_xlabel("true strain [-]")
-    ax_c.set_ylabel("true stress [MPa]")
+    ax_c.set_xlabel(f"{d.measure} strain [-]")
+    ax_c.set_ylabel(f"{d.measure} stress [MPa]")
     ax_c.grid(alpha=0.3)
     ax_c.legend(fontsize=7, title="dots: data; lines: held-out predictions",
                 title_fontsize=7)
     fig.suptitle(f"{f.effect} (covariate: {f.covariate})", fontsize=10)
     return _save(fig, path)
+
+
+def _true(d, strain: np.ndarray) -> np.ndarray:
+    return np.log1p(strain) if d.measure == "engineering" else strain

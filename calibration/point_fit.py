@@ -172,9 +172,13 @@ class PointFit:
 class PointModel:
     """The curves of a dataset, their paths and noise, and a thread pool to run them on."""
 
-    def __init__(self, curves: Sequence[TensileCurve], threads: int | None = None):
+    def __init__(self, curves: Sequence[TensileCurve], threads: int | None = None,
+                 paths: Sequence | None = None):
+        """paths: one model path per curve, anything with CurvePath's ``run`` (default:
+        CurvePath, the material point on true curves)."""
         self.curves = tuple(curves)
-        self.paths = [CurvePath.of(c) for c in self.curves]
+        self.paths = list(paths) if paths is not None else [CurvePath.of(c)
+                                                             for c in self.curves]
         self.sigma = [noise_scale_MPa(c) for c in self.curves]
         self.threads = threads or os.cpu_count() or 1
         self.pool = ThreadPoolExecutor(max_workers=self.threads)

@@ -89,7 +89,9 @@ def structure(curves: Sequence[TensileCurve], z: Sequence[np.ndarray],
             cells[key].append((float(values[members].mean()),
                                np.concatenate([z[i] for i in members])))
     for c, zc, ep in zip(curves, z, eps_p, strict=True):
-        elastic_strain = c.strain - ep
+        # the elastic strain of the model path: true strain less plastic strain
+        true = np.log1p(c.strain) if c.measure == "engineering" else c.strain
+        elastic_strain = true - ep
         past = ep > YIELD_PLASTIC_STRAIN
         for key, mask, x, n_bins in (("plastic_strain", past, ep, PLASTIC_BINS),
                                      ("elastic_strain", ~past, elastic_strain, ELASTIC_BINS)):

@@ -241,17 +241,6 @@ def _one_line_error(out: subprocess.CompletedProcess, message: str) -> None:
     assert message in lines[0]
 
 
-def test_diagnose_refuses_engineering_curves_with_a_clear_error(tmp_path) -> None:
-    data = tmp_path / "eng"
-    (data / "curves").mkdir(parents=True)
-    (data / "manifest.csv").write_text(
-        "curve_id,file,temperature_C,strain_rate_per_s,crosshead_mm_per_min,measure\n"
-        "c1,curves/c1.csv,23,,10,engineering\nc2,curves/c1.csv,40,,10,engineering\n")
-    (data / "curves" / "c1.csv").write_text("strain,stress_MPa\n0,0\n0.05,10\n0.1,12\n")
-    out = _cli("diagnose", str(data), "--out", str(tmp_path / "out"))
-    _one_line_error(out, "curve 'c1' has measure 'engineering': expected 'true'")
-
-
 @pytest.mark.parametrize(("args", "message"), [
     (["--folds", "1"], "--folds: expected 0 (leave one condition out) or at least 2"),
     (["--params", "table9"], "expected a preset name"),

@@ -1,0 +1,121 @@
+"""Diagnosis of engineering curves: the FE baseline by defect correction.
+
+The FE dog-bone takes minutes a run, so these tests put a STAND-IN for it behind the
+forward runner's interface: the homogeneous bar's engineering curve times a necking factor
+that grows with plastic strain (so the defect depends on the parameters, as the FE one
+does), and a run that stops early at 60 °C. Data made with it are SYNTHETIC. The real FE
+model's baseline is exercised by the report on data/reference (docs/diagnose.md).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from calibration.diagnose import diagnose
+from calibration.diagnosis_report import write_diagnosis
+from calibration.fe_baseline import FEBaseline
+from calibration.fe_fit import FEFitOptions
+from calibration.synth import CONDITION_SETS, synthesize
+from calibration.tensile_data import GRIP_DISTANCE_MM, TensileDataset
+from material.params import from_dict
+from material.point import uniaxial_curve
+
+STOP_AT_60C = 0.7  # engineering strain where the stand-in "FE run" stops at 60 °C
+
+
+class StandInFE:
+    """Forward runner (``map`` and ``computed``) answering fe_fit's FE tasks with a cheap
+    SYNTHETIC stand-in for the dog-bone model."""
+
+    def __init__(self) -> None:
+        self.computed = 0
+
+    def map(self, tasks) -> list[dict]:
+        self.computed = len(tasks)
+        return [self.run(**t.kwargs) for t in tasks]
+
+    @staticmethod
+    def run(material: dict, condition: dict, options: dict) -> dict:
+        mat = from_dict(material, "stand-in")
+        end = condition["max_strain"]
+        if condition["temperature_C"] >= 59.0:
+            end = min(end, STOP_AT_60C)
+        strain = np.linspace(0.0, end, 401)
+        rate = condition["crosshead_mm_per_min"] / 60.0 / GRIP_DISTANCE_MM
+        true = np.log1p(strain)
+        res = uniaxial_curve(mat, condition["temperature_C"] + 273.15, rate, true,
+                             condition["thermal"], time_s=strain / rate)
+        eps_p = res.plastic_strain
+        necking = 1.0 - 0.15 * eps_p**2 / (0.3 + eps_p**2)
+        return {"strain_eng": strain, "stress_eng_MPa": res.stress_Pa * np.exp(-true) / 1e6
+                * necking, "completed": end == condition["max_strain"], "message": "stand-in"}
+
+
+def _engineering(material, seed: int) -> TensileDataset:
+    curves = synthesize(material, CONDITION_SETS["diagnose"], "adiabatic", 0.01, seed,
+                        n_points=150, model="fe", runner=StandInFE())
+    return TensileDataset(Path("synthetic"), tuple(curves),
+                          "SYNTHETIC (tests/test_fe_baseline.py, stand-in FE)")
+
+
+def _fe() -> FEBaseline:
+    return FEBaseline(StandInFE(), FEFitOptions(mesh="coarse", max_iterations=6))
+
+
+@pytest.mark.slow
+def test_hidden_rate_dependent_modulus_in_engineering_curves_is_found(table7,
+                                                                       tmp_path) -> None:
+    # k_E = 0.03: the middle of tests/test_diagnose.py's range
+    data = _engineering(table7.with_extension("rate_dependent_modulus", k_E=0.03), 7)
+    d = diagnose(data, table7, fe=_fe())
+    assert d.measure == "engineering" and "self_heating" not in d.candidates
+    assert [f.effect for f in d.findings][:1] == ["rate_dependent_modulus"], \
+        [(f.effect, f.gain) for f in d.findings]
+    assert d.findings[0].gain >= 1.5
+    fitted = d.findings[0].evaluated.fit.values["rate_dependent_modulus.k_E"]
+    assert fitted == pytest.approx(0.03, rel=0.1)
+    # the FE check runs the stand-in at the extended values: better than the baseline's
+    assert d.fe["fe_check"]["fe_rmse_MPa"] < d.fe["fe_rmse_MPa"] / 1.5
+    write_diagnosis(d, tmp_path)
+    report = (tmp_path / "report.md").read_text()
+    assert "## FE baseline" in report and "FE check (in sample)" in report
+    summary = json.loads((tmp_path / "diagnosis.json").read_text())
+    assert summary["method"]["measure"] == "engineering"
+    assert summary["method"]["fe_baseline"]["fe_check"]["model"] == \
+        "johnson_cook+rate_dependent_modulus"
+    assert (tmp_path / "finding_1_rate_dependent_modulus.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_engineering_curves_without_an_effect_give_no_finding(table7) -> None:
+    data = _engineering(table7, 8)
+    d = diagnose(data, table7, fe=_fe())
+    assert d.findings == [], [(f.effect, f.gain) for f in d.findings]
+    assert d.fe["converged"]
+    # the 60 °C curves end where the stand-in stops, and the fit reaches all their points
+    assert max(c.strain[-1] for c in d.curves if c.temperature_C == 60) == \
+        pytest.approx(STOP_AT_60C)
+    assert d.fe["dropped_points"] == {}
+
+
+def test_a_dataset_mixing_measures_is_refused_in_one_line(tmp_path) -> None:
+    data = tmp_path / "mixed"
+    (data / "curves").mkdir(parents=True)
+    (data / "manifest.csv").write_text(
+        "curve_id,file,temperature_C,strain_rate_per_s,crosshead_mm_per_min,measure\n"
+        "c1,curves/c1.csv,23,,10,engineering\nc2,curves/c1.csv,40,,10,true\n")
+    (data / "curves" / "c1.csv").write_text("strain,stress_MPa\n0,0\n0.05,10\n0.1,12\n")
+    out = subprocess.run([sys.executable, "-m", "calibration.cli", "diagnose", str(data),
+                          "--out", str(tmp_path / "out"), "--workers", "0"],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1, out.stderr
+    assert "the curves mix measures engineering and true: expected one measure" in lines[0]
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == []
