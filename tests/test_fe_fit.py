@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from calibration.fe_fit import Anderson, BarPath, FEFitOptions, fit_fe
+from calibration.fe_fit import Anderson, BarPath, FEFitOptions, curve_task, fe_forward, fit_fe
 from calibration.forward import ForwardRunner
 from calibration.synth import CONDITION_SETS, crosshead, synthesize, write_synthetic
 from calibration.tensile_data import TensileCurve
@@ -46,6 +46,25 @@ def test_homogeneous_bar_is_the_point_curve_at_the_crosshead_rate(table7) -> Non
     ref = uniaxial_curve(table7, 296.15, 1.0, eps, "isothermal", time_s=time)
     expected = ref.stress_Pa[::100] * np.exp(-eps[::100]) / 1e6
     np.testing.assert_allclose(got, expected, rtol=2e-4)
+
+
+def test_fe_run_of_a_curve_with_measured_temperature_prescribes_it(table7) -> None:
+    """The FE baseline uses the measured temperature column when there is one."""
+    e = np.array([0.0, 0.01, 0.02])
+    curve = TensileCurve(curve_id="c", temperature_C=23.0, strain_rate_per_s=10 / 60 / 22,
+                         crosshead_mm_per_min=10.0, measure="engineering", strain=e,
+                         stress_MPa=np.ones_like(e), temperature_history_C=np.array(
+                             [23.0, 30.0, 40.0]), file="c.csv")
+    task = curve_task(table7, curve, "adiabatic", "coarse")
+    assert task.kwargs["condition"]["thermal"] == "prescribed"
+    res = fe_forward(**task.kwargs)
+    assert res["completed"]
+    np.testing.assert_allclose(res["temperature_C"][-1], 40.0, atol=1e-9)
+    mid = np.interp(0.01, res["strain_eng"], res["temperature_C"])
+    assert mid == pytest.approx(30.0, abs=0.3)  # piecewise linear, sampled at the steps
+    without = dict(curve.__dict__, temperature_history_C=None)
+    plain = curve_task(table7, TensileCurve(**without), "adiabatic", "coarse")
+    assert "temperature_history" not in plain.kwargs["condition"]
 
 
 @pytest.mark.slow

@@ -71,7 +71,7 @@ def dogbone_runs(table7):
     # 500 mm/s runs to 1.5 only: beyond ~1.57 the adiabatic neck heats past theta_trans and
     # softens faster than it hardens (thermal runaway, docs/fem_tensile.md); Newton stops there.
     for key, speed, mesh, strain in (("default_10", 10.0, "default", 2.0),
-                                     ("fine_10", 10.0, "fine", 2.0),
+                                     ("fine_10", 10.0, "fine", 1.5),  # compared at 1.5
                                      ("default_500s", 500 * 60.0, "default", 1.5)):
         runs[key] = run_tensile(table7, TensileCondition(23.0, speed, strain, "adiabatic"),
                                 TensileOptions(mesh=mesh))
