@@ -164,56 +164,115 @@ def run_stage1(data: str, out: Path, base: str) -> str:
     return table
 
 
+def _engineering_dataset(args: argparse.Namespace, what: str):
+    dataset = read_tensile_dataset(args.data)
+    wrong = [c.curve_id for c in dataset.curves if c.measure != "engineering"]
+    if wrong:
+        raise InputError(f"calibrate --stage {what}: curves {', '.join(wrong)}: expected "
+                         "measure 'engineering' (the FE dog-bone's output)",
+                         file=str(dataset.root))
+    return dataset
+
+
+def _forward_runner(args: argparse.Namespace, out: Path):
+    from calibration.forward import ForwardRunner  # noqa: PLC0415
+
+    return ForwardRunner(out / "forward-cache", scheduler=args.scheduler,
+                         n_workers=args.workers, progress=not args.quiet,
+                         log_path=out / "log.jsonl")
+
+
+def _say(args: argparse.Namespace):
+    return None if args.quiet else (
+        lambda line: print(f"calibrate: {line}", file=sys.stderr, flush=True))
+
+
+def _write_table7(args: argparse.Namespace, out: Path, material, status: str) -> str:
+    from calibration.tables import material_values, table7_markdown  # noqa: PLC0415
+
+    params.save(material, out / "parameters.toml")
+    table = table7_markdown(material_values(material))
+    atomic_write_text(out / "table7.md", f"# Table 7 analog ({status}) from {args.data}\n\n"
+                      f"{table}")
+    return table
+
+
+def _fits_png(dataset, fe_curves: dict, out: Path) -> None:
+    """Like the paper's Fig. 6: data against the FE model on the 10 mm/min curves (all
+    curves when there are none); fe_curves: curve_id -> FE stress at the data strains."""
+    slow = crosshead_to_rate(10.0)
+    picks = [c for c in dataset.curves
+             if abs(c.strain_rate_per_s - slow) <= 0.05 * slow] or list(dataset.curves)
+    figures.data_vs_model([(c.curve_id, c, fe_curves[c.curve_id]) for c in picks
+                           if c.curve_id in fe_curves],
+                          out / "fits.png", "engineering strain [-]",
+                          "engineering stress [MPa]")
+
+
 def run_joint(args: argparse.Namespace, out: Path) -> str:
     """FE-in-the-loop joint fit on engineering curves: parameters.toml, table7.md,
     joint.json (values, standard errors, correlation, iterations), fits.png, log.jsonl."""
     import json  # noqa: PLC0415
 
     from calibration.fe_fit import FEFitOptions, fit_fe  # noqa: PLC0415
-    from calibration.forward import ForwardRunner  # noqa: PLC0415
-    from calibration.tables import material_values, table7_markdown  # noqa: PLC0415
 
-    dataset = read_tensile_dataset(args.data)
-    wrong = [c.curve_id for c in dataset.curves if c.measure != "engineering"]
-    if wrong:
-        raise InputError(f"calibrate --stage joint: curves {', '.join(wrong)}: expected "
-                         "measure 'engineering' (the FE dog-bone's output)",
-                         file=str(dataset.root))
+    dataset = _engineering_dataset(args, "joint")
     base = params.load(args.params)
     out.mkdir(parents=True, exist_ok=True)
-    with ForwardRunner(out / "forward-cache", scheduler=args.scheduler,
-                       n_workers=args.workers, progress=not args.quiet,
-                       log_path=out / "log.jsonl") as runner:
+    with _forward_runner(args, out) as runner:
         fit = fit_fe(dataset.curves, base, runner, FEFitOptions(mesh=args.mesh),
-                     progress=None if args.quiet else
-                     (lambda line: print(f"calibrate: {line}", file=sys.stderr, flush=True)))
-    params.save(fit.material, out / "parameters.toml")
-    table = table7_markdown(material_values(fit.material))
+                     progress=_say(args))
     status = "converged" if fit.converged else "NOT converged"
-    atomic_write_text(out / "table7.md", f"# Table 7 analog (FE joint fit, {status}) from "
-                      f"{args.data}\n\n{table}")
+    table = _write_table7(args, out, fit.material, f"FE joint fit, {status}")
     atomic_write_text(out / "joint.json", json.dumps({
         "dataset": str(args.data), "mesh": args.mesh, "converged": fit.converged,
         "values": fit.values, "std_errors": fit.std_errors,
         "correlation": {"names": list(fit.names), "matrix": fit.correlation.tolist()},
         "rmse_MPa": fit.rmse_MPa, "fe_runs": fit.fe_runs, "iterations": fit.iterations},
         indent=2) + "\n")
-    # like the paper's Fig. 6: the 10 mm/min curves (all curves when there are none)
-    slow = crosshead_to_rate(10.0)
-    picks = [c for c in dataset.curves
-             if abs(c.strain_rate_per_s - slow) <= 0.05 * slow] or list(dataset.curves)
-    by_id = {c.curve_id: i for i, c in enumerate(dataset.curves)}
-    figures.data_vs_model([(c.curve_id, c, fit.fe_curves[by_id[c.curve_id]]) for c in picks],
-                          out / "fits.png", "engineering strain [-]",
-                          "engineering stress [MPa]")
+    _fits_png(dataset, {c.curve_id: f for c, f in zip(dataset.curves, fit.fe_curves,
+                                                      strict=True)}, out)
+    return table
+
+
+def run_stage2(args: argparse.Namespace, out: Path) -> str:
+    """The paper's §2.4 FE tuning sequence from --params (the stage-1 set): parameters.toml,
+    table7.md, stage2.json (every step), fits.png, log.jsonl."""
+    import json  # noqa: PLC0415
+
+    from calibration.fe_fit import FEFitOptions, curve_task  # noqa: PLC0415
+    from calibration.stage2 import fit_stage2  # noqa: PLC0415
+
+    dataset = _engineering_dataset(args, "2")
+    start = params.load(args.params)
+    out.mkdir(parents=True, exist_ok=True)
+    options = FEFitOptions(mesh=args.mesh)
+    with _forward_runner(args, out) as runner:
+        result = fit_stage2(dataset.curves, start, runner, options, progress=_say(args))
+        slow = crosshead_to_rate(10.0)
+        picks = [c for c in dataset.curves if abs(c.strain_rate_per_s - slow) <= 0.05 * slow]
+        final = runner.map([curve_task(result.material, c, options.thermal, options.mesh)
+                            for c in picks])
+    unconverged = [r.step.name for r in result.steps if not r.converged]
+    status = "FE stage 2, " + ("every step converged" if not unconverged else
+                               "NOT converged: " + "; ".join(unconverged))
+    table = _write_table7(args, out, result.material, status)
+    atomic_write_text(out / "stage2.json", json.dumps({
+        "dataset": str(args.data), "mesh": args.mesh, "start": start.name,
+        "values": result.values, "fe_runs": result.fe_runs,
+        "steps": [r.as_dict() for r in result.steps]}, indent=2) + "\n")
+    _fits_png(dataset, {c.curve_id: np.interp(c.strain, r["strain_eng"], r["stress_eng_MPa"],
+                                              right=np.nan)
+                        for c, r in zip(picks, final, strict=True)}, out)
     return table
 
 
 def cmd_calibrate(args: argparse.Namespace) -> None:
     out = Path(args.out)
-    if args.stage == "joint":
-        print(run_joint(args, out))
-        print(f"wrote {out}/parameters.toml, table7.md, joint.json, fits.png, log.jsonl")
+    if args.stage in ("2", "joint"):
+        print((run_joint if args.stage == "joint" else run_stage2)(args, out))
+        print(f"wrote {out}/parameters.toml, table7.md, "
+              f"{'joint' if args.stage == 'joint' else 'stage2'}.json, fits.png, log.jsonl")
         return
     table = run_stage1(args.data, out, args.params)
     print(table)
@@ -413,10 +472,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("calibrate", help="calibrate Johnson–Cook on a tensile dataset")
     p.add_argument("data", help="tensile data directory (data-format §1)")
     p.add_argument("--out", required=True)
-    p.add_argument("--stage", choices=("1", "joint"), default="1",
-                   help="1: the paper's material-point fit (Table 3 analog); joint: all "
-                   "Johnson–Cook values at once with the FE model in the loop (Table 7 "
-                   "analog, engineering curves)")
+    p.add_argument("--stage", choices=("1", "2", "joint"), default="1",
+                   help="1: the paper's material-point fit (Table 3 analog); 2: the paper's "
+                   "FE tuning sequence from --params (Table 7 analog, engineering curves); "
+                   "joint: all Johnson–Cook values at once with the FE model in the loop")
     p.add_argument("--params", default="table3",
                    help="set giving the values not fitted (E(T), theta_melt, ...) and the "
                    "starting values")

@@ -31,8 +31,7 @@ from calibration.fe_fit import (
     BarPath,
     FEFit,
     FEFitOptions,
-    crosshead_mm_per_min,
-    fe_task,
+    curve_task,
     fit_fe,
 )
 from calibration.tensile_data import TensileCurve
@@ -100,9 +99,8 @@ def engineering_baseline(curves: Sequence[TensileCurve], base: Material, fe: FEB
 def fe_check(curves: Sequence[TensileCurve], material: Material, fe: FEBaseline) -> float:
     """RMSE [MPa] of the FE model itself at ``material`` against the curves (the points it
     reaches): the in-sample check that holding the defect fixed did not mislead."""
-    results = fe.runner.map([fe_task(material, c.temperature_C, crosshead_mm_per_min(c),
-                                     float(c.strain[-1]), fe.options.thermal,
-                                     fe.options.mesh) for c in curves])
+    results = fe.runner.map([curve_task(material, c, fe.options.thermal, fe.options.mesh)
+                             for c in curves])
     errors = []
     for r, c in zip(results, curves, strict=True):
         reached = c.strain <= r["strain_eng"][-1] * (1 + 1e-12)

@@ -53,9 +53,11 @@ def fe_forward(material: dict, condition: dict, options: dict) -> dict:
     """
     from fem_tensile import TensileCondition, TensileOptions, run_tensile  # noqa: PLC0415
 
+    history = condition.get("temperature_history")  # (engineering strains, °C)
     res = run_tensile(from_dict(material, "forward task"), TensileCondition(
         condition["temperature_C"], condition["crosshead_mm_per_min"],
-        condition["max_strain"], condition.get("thermal", "adiabatic")),
+        condition["max_strain"], condition.get("thermal", "adiabatic"),
+        None if history is None else (tuple(history[0]), tuple(history[1]))),
         TensileOptions(mesh=options.get("mesh", "coarse")))
     return {"strain_eng": res.strain_eng, "stress_eng_MPa": res.stress_eng_Pa / MPA,
             "temperature_C": res.temperature_K - KELVIN, "completed": res.completed,
@@ -63,15 +65,31 @@ def fe_forward(material: dict, condition: dict, options: dict) -> dict:
 
 
 def fe_task(material: Material, temperature_C: float, crosshead_mm_per_min: float,
-            max_strain: float, thermal: str, mesh: str) -> ForwardTask:
+            max_strain: float, thermal: str, mesh: str,
+            temperature_history: tuple[list[float], list[float]] | None = None
+            ) -> ForwardTask:
     """The ForwardTask of one :func:`fe_forward` run (cache key: the whole parameter set,
-    the condition, the mesh and the kernel sources)."""
+    the condition, the mesh and the kernel sources). temperature_history: (engineering
+    strains, °C) for thermal = "prescribed"."""
+    condition = {"temperature_C": temperature_C, "crosshead_mm_per_min": crosshead_mm_per_min,
+                 "max_strain": max_strain, "thermal": thermal}
+    if temperature_history is not None:
+        condition["temperature_history"] = [list(map(float, a)) for a in temperature_history]
     return ForwardTask("calibration.fe_fit:fe_forward", {
-        "material": to_dict(material),
-        "condition": {"temperature_C": temperature_C,
-                      "crosshead_mm_per_min": crosshead_mm_per_min,
-                      "max_strain": max_strain, "thermal": thermal},
-        "options": {"mesh": mesh}}, FE_MODEL_VERSION)
+        "material": to_dict(material), "condition": condition, "options": {"mesh": mesh}},
+        FE_MODEL_VERSION)
+
+
+def curve_task(material: Material, curve: TensileCurve, thermal: str, mesh: str
+               ) -> ForwardTask:
+    """The FE run of a measured curve: to its last strain, at its crosshead speed, with its
+    measured specimen temperature prescribed when it has one (else ``thermal``)."""
+    if curve.temperature_history_C is not None:
+        return fe_task(material, curve.temperature_C, crosshead_mm_per_min(curve),
+                       float(curve.strain[-1]), "prescribed", mesh,
+                       (curve.strain, curve.temperature_history_C))
+    return fe_task(material, curve.temperature_C, crosshead_mm_per_min(curve),
+                   float(curve.strain[-1]), thermal, mesh)
 
 
 def crosshead_mm_per_min(curve: TensileCurve) -> float:
@@ -170,8 +188,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
 
     def fe(xv: np.ndarray) -> list[dict]:
         mat = material_at(xv)
-        return runner.map([fe_task(mat, c.temperature_C, crosshead_mm_per_min(c),
-                                   float(c.strain[-1]), options.thermal, options.mesh)
+        return runner.map([curve_task(mat, c, options.thermal, options.mesh)
                            for c in curves])
 
     def bar(xv: np.ndarray) -> list[np.ndarray]:
@@ -243,6 +260,8 @@ class Anderson:
     last few steps removes that linear part.
     """
 
+    MAX_STEP_RATIO = 3.0  # largest accelerated step, in plain steps |G(x) - x|
+
     def __init__(self, scale: np.ndarray, memory: int):
         self.scale, self.memory = scale, memory
         self.xs: list[np.ndarray] = []
@@ -264,7 +283,13 @@ class Anderson:
         dF = np.diff(np.array(self.fs), axis=0).T
         dX = np.diff(np.array(self.xs), axis=0).T
         gamma = np.linalg.lstsq(dF, f, rcond=None)[0]
-        return (u + f - (dX + dF) @ gamma) * self.scale
+        mixed = u + f - (dX + dF) @ gamma
+        if np.linalg.norm(mixed - u) > self.MAX_STEP_RATIO * np.linalg.norm(f):
+            # an ill-conditioned mix (two nearly parallel steps) extrapolates far beyond
+            # what the map itself suggests: take the plain step and start the history over
+            self.reset()
+            return gx
+        return mixed * self.scale
 
 
 def _rms(arrays: Sequence[np.ndarray]) -> float:

@@ -14,47 +14,15 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
+from fe_standin import STOP_AT_60C, StandInFE
 
 from calibration.diagnose import diagnose
 from calibration.diagnosis_report import write_diagnosis
 from calibration.fe_baseline import FEBaseline
 from calibration.fe_fit import FEFitOptions
 from calibration.synth import CONDITION_SETS, synthesize
-from calibration.tensile_data import GRIP_DISTANCE_MM, TensileDataset
-from material.params import from_dict
-from material.point import uniaxial_curve
-
-STOP_AT_60C = 0.7  # engineering strain where the stand-in "FE run" stops at 60 °C
-
-
-class StandInFE:
-    """Forward runner (``map`` and ``computed``) answering fe_fit's FE tasks with a cheap
-    SYNTHETIC stand-in for the dog-bone model."""
-
-    def __init__(self) -> None:
-        self.computed = 0
-
-    def map(self, tasks) -> list[dict]:
-        self.computed = len(tasks)
-        return [self.run(**t.kwargs) for t in tasks]
-
-    @staticmethod
-    def run(material: dict, condition: dict, options: dict) -> dict:
-        mat = from_dict(material, "stand-in")
-        end = condition["max_strain"]
-        if condition["temperature_C"] >= 59.0:
-            end = min(end, STOP_AT_60C)
-        strain = np.linspace(0.0, end, 401)
-        rate = condition["crosshead_mm_per_min"] / 60.0 / GRIP_DISTANCE_MM
-        true = np.log1p(strain)
-        res = uniaxial_curve(mat, condition["temperature_C"] + 273.15, rate, true,
-                             condition["thermal"], time_s=strain / rate)
-        eps_p = res.plastic_strain
-        necking = 1.0 - 0.15 * eps_p**2 / (0.3 + eps_p**2)
-        return {"strain_eng": strain, "stress_eng_MPa": res.stress_Pa * np.exp(-true) / 1e6
-                * necking, "completed": end == condition["max_strain"], "message": "stand-in"}
+from calibration.tensile_data import TensileDataset
 
 
 def _engineering(material, seed: int) -> TensileDataset:

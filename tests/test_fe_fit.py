@@ -32,6 +32,16 @@ def test_anderson_solves_a_linear_contraction_in_memory_plus_one_steps() -> None
     assert np.abs(plain - fixed).max() > 1e-2  # what the acceleration saves
 
 
+def test_anderson_takes_the_plain_step_when_its_mix_would_leap() -> None:
+    # two nearly equal steps (the map barely changed): the mix extrapolates ~1000 steps
+    # away, as it did from A = 16.5 to A's lower bound in a stage-2 run; take G(x) instead
+    acc = Anderson(np.ones(2), memory=3)
+    acc.next(np.zeros(2), np.array([1.0, 0.0]))
+    x1, g1 = np.array([1.0, 0.0]), np.array([1.999, 1e-6])
+    np.testing.assert_array_equal(acc.next(x1, g1), g1)
+    assert acc.xs == [] and acc.fs == []
+
+
 def test_homogeneous_bar_is_the_point_curve_at_the_crosshead_rate(table7) -> None:
     """H of the defect correction: true strain ln(1 + e), true rate e_dot / (1 + e),
     engineering stress sigma exp(-eps)."""

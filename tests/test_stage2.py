@@ -1,0 +1,118 @@
+"""Stage 2: the paper's §2.4 FE tuning sequence (calibration/stage2.py).
+
+The sequence's logic is tested with the SYNTHETIC stand-in FE model of tests/fe_standin.py
+(milliseconds a run); the command line with the real FE model on the coarse mesh.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from fe_standin import StandInFE
+
+from calibration.fe_fit import FEFitOptions
+from calibration.stage1 import jc_values
+from calibration.stage2 import SEQUENCE, fit_stage2, up_to_load_maximum
+from calibration.synth import CONDITION_SETS, crosshead, synthesize, write_synthetic
+from material import params
+
+
+def _paper_programme(material, seed: int, max_strain: float = 1.5):
+    conditions = [crosshead(c.temperature_C, c.crosshead_mm_per_min, max_strain)
+                  for c in CONDITION_SETS["paper"]]
+    return synthesize(material, conditions, "adiabatic", 0.01, seed, n_points=300,
+                      model="fe", runner=StandInFE())
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_stage2_from_table3_recovers_table7_on_stand_in_fe_data(table7, seed) -> None:
+    """From the paper's Table 3 (n 40 % off, m 19 %, theta_trans 7 K, eps0 0.0076 against
+    Table 7's 0.00776) to Table 7: 3 % and 2 K, the issue's tolerance; over seeds 1-12 the
+    worst value is C at 1.7 % (it absorbs the eps0 difference), theta_trans 0.23 K."""
+    curves = _paper_programme(table7, seed)
+    result = fit_stage2(curves, params.load("table3"), StandInFE(),
+                        FEFitOptions(mesh="coarse"))
+    truth = jc_values(table7)
+    for key in ("A_MPa", "B_MPa", "n", "C", "m"):
+        assert result.values[key] == pytest.approx(truth[key], rel=0.03), key
+    assert result.values["theta_trans_K"] == pytest.approx(truth["theta_trans_K"], abs=2.0)
+    assert [r.step.name for r in result.steps] == [s.name for s in SEQUENCE]
+    assert all(r.converged and not r.skipped for r in result.steps)
+    # the comparison steps ran the FE model on their curves
+    check = result.steps[2]
+    assert sorted(check.rmse_MPa) == ["T23C_10mmpmin", "T23C_180mmpmin", "T23C_25mmpmin",
+                                      "T23C_65mmpmin"]
+    assert max(check.rmse_MPa.values()) < 0.5  # 1 % noise on stresses up to ~40 MPa
+
+
+def test_a_step_without_its_curves_is_skipped_and_says_so(table7) -> None:
+    curves = [c for c in _paper_programme(table7, 5) if c.temperature_C != 40]
+    result = fit_stage2(curves, params.load("table3"), StandInFE(),
+                        FEFitOptions(mesh="coarse"))
+    by_name = {r.step.name: r for r in result.steps}
+    assert by_name["compare at 40 and 60 °C, 10 mm/min"].skipped == ""  # 60 °C is there
+    theta = by_name["theta_trans (with m) from 40 and 60 °C, 10 mm/min"]
+    assert theta.curve_ids == ["T60C_10mmpmin"]
+
+
+def test_up_to_load_maximum_keeps_the_homogeneous_part(table7) -> None:
+    curve = _paper_programme(table7, 6)[0]
+    short = up_to_load_maximum(curve)
+    peak = int(np.argmax(curve.stress_MPa[curve.strain <= 0.5]))
+    assert short.strain.size == peak + 1
+    assert short.stress_MPa[-1] == curve.stress_MPa.max() or curve.strain[
+        np.argmax(curve.stress_MPa)] > 0.5
+    assert 0.05 < short.strain[-1] < 0.3  # the yield's load maximum, before cold drawing
+
+
+def test_stage2_refuses_true_curves_with_one_line(tmp_path, table7) -> None:
+    data = tmp_path / "true"
+    write_synthetic(data, table7, CONDITION_SETS["stage1"], "isothermal", 0.01, 0)
+    out = subprocess.run([sys.executable, "-m", "calibration.cli", "calibrate", str(data),
+                          "--stage", "2", "--out", str(tmp_path / "o"), "--workers", "0"],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
+    assert "calibrate --stage 2: curves" in out.stderr
+    assert "expected measure 'engineering'" in out.stderr
+
+
+@pytest.mark.slow
+def test_stage2_command_with_the_fe_model(tmp_path, table7) -> None:
+    """End to end with the real FE model (coarse mesh) on one SYNTHETIC curve at 23 °C,
+    10 mm/min to 15 % (past its load maximum): the first step tunes A (C does not act
+    below eps0), the check runs, the other steps are skipped. (Each B-n step costs minutes
+    of FE runs; the sequence itself is tested above with the stand-in.)"""
+    data = tmp_path / "data"
+    (tmp_path / "conditions.csv").write_text(
+        "temperature_C,crosshead_mm_per_min,max_strain\n23,10,0.15\n")
+    subprocess.run([sys.executable, "-m", "calibration.cli", "synth", "--model", "fe",
+                    "--mesh", "coarse", "--conditions", str(tmp_path / "conditions.csv"),
+                    "--params", "table7", "--thermal", "adiabatic", "--noise", "0.01",
+                    "--workers", "0", "--out", str(data)], check=True, capture_output=True)
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "calibration.cli", "calibrate", str(data),
+                           "--stage", "2", "--params", "table3", "--mesh", "coarse",
+                           "--workers", "0", "--quiet", "--out", str(out)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    result = json.loads((out / "stage2.json").read_text())
+    steps = {s["step"]: s for s in result["steps"]}
+    a_step = steps["A and C from the yields at 23 °C (up to the load maximum)"]
+    assert a_step["converged"] and "skipped" not in a_step
+    assert a_step["curves"] == ["T23C_10mmpmin"]
+    # Table 3 and Table 7 share A; 1 % noise on one yield
+    assert result["values"]["A_MPa"] == pytest.approx(16.5237, rel=0.01)
+    assert result["values"]["C"] == 0.1367  # no rate above eps0: C stays
+    assert "skipped" in steps["n (with B) from 23 °C, 500 mm/min"]
+    assert steps["check at 23 °C, 10/25/65/180 mm/min"]["rmse_MPa"]["T23C_10mmpmin"] < 0.3
+    table = (out / "table7.md").read_text()
+    assert "c0" in table and "16.52" in table
+    assert (out / "fits.png").stat().st_size > 10_000
+    assert params.load(str(out / "parameters.toml")).johnson_cook.A_Pa == \
+        pytest.approx(result["values"]["A_MPa"] * 1e6)
+    assert (out / "log.jsonl").read_text().count("\n") >= 3
