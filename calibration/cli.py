@@ -401,6 +401,22 @@ def cmd_demo(args: argparse.Namespace) -> None:
     print(f"\n# Stage 1 (paper §2.4, Eq. 3) on {data} (SYNTHETIC, from Table 3, 1 % noise)\n")
     print(run_stage1(str(data), out / "stage1", "table3"))
     print(f"wrote {out}/stage1/ (parameters.toml, table3.md, stage1.json, stage1_fits.png)")
+    # Stage 2 on the bundled engineering curves, from the stage-1 values: the paper's path
+    # from Table 3 to Table 7. Stage 1 itself needs true curves (Eq. 3 with the crosshead
+    # strain of a dog-bone puts A at half its value), which data/reference does not have.
+    reference = REFERENCE_DATA if REFERENCE_DATA.is_dir() else Path("data/reference")
+    print(f"\n# Stage 2 (paper §2.4, FE dog-bone in the loop, coarse mesh) on {reference} "
+          "(SYNTHETIC FE curves from Table 7, 1 % noise), from the stage-1 values; Table 7 "
+          "analog beside the paper's\n")
+    stage2 = argparse.Namespace(data=str(reference), params=str(out / "stage1" /
+                                "parameters.toml"), mesh="coarse", scheduler=None,
+                                workers=None, quiet=False)
+    print(run_stage2(stage2, out / "stage2"))
+    print(f"wrote {out}/stage2/ (parameters.toml, table7.md, stage2.json, fits.png, "
+          "log.jsonl)")
+
+
+REFERENCE_DATA = Path(__file__).resolve().parents[1] / "data" / "reference"
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -27,7 +27,7 @@ from calibration.tensile_data import TensileDataset
 
 def _engineering(material, seed: int) -> TensileDataset:
     curves = synthesize(material, CONDITION_SETS["diagnose"], "adiabatic", 0.01, seed,
-                        n_points=150, model="fe", runner=StandInFE())
+                        n_points=100, model="fe", runner=StandInFE())
     return TensileDataset(Path("synthetic"), tuple(curves),
                           "SYNTHETIC (tests/test_fe_baseline.py, stand-in FE)")
 
