@@ -226,6 +226,7 @@ def run_joint(args: argparse.Namespace, out: Path) -> str:
     table = _write_table7(args, out, fit.material, f"FE joint fit, {status}")
     atomic_write_text(out / "joint.json", json.dumps({
         "dataset": str(args.data), "mesh": args.mesh, "converged": fit.converged,
+        "stop": fit.stop, "best_iteration": fit.best_iteration,
         "values": fit.values, "std_errors": fit.std_errors,
         "correlation": {"names": list(fit.names), "matrix": fit.correlation.tolist()},
         "rmse_MPa": fit.rmse_MPa, "fe_runs": fit.fe_runs, "iterations": fit.iterations},

@@ -260,7 +260,8 @@ class Diagnoser:
         out = {"mesh": self.fe.options.mesh, "thermal": self.fe.options.thermal,
                "converged": fit.converged, "iterations": len(fit.iterations) - 1,
                "fe_runs": fit.fe_runs, "values": fit.values, "std_errors": fit.std_errors,
-               "fe_rmse_MPa": fit.iterations[-1]["fe_rmse_MPa"],
+               "stop": fit.stop, "best_iteration": fit.best_iteration,
+               "fe_rmse_MPa": fit.iterations[fit.best_iteration]["fe_rmse_MPa"],
                "dropped_points": self.engineering.dropped_points}
         if final.fit.spec.extensions:
             self.progress(f"FE check of {final.fit.spec.name}")

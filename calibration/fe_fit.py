@@ -20,6 +20,10 @@ The gradient condition there uses H's Jacobian, so the fixed point differs from 
 least squares by a term of the size of (J_H - J_F)' r, which is at the noise level when the
 model fits; recovery is measured on SYNTHETIC FE data (tests/test_fe_fit.py).
 
+The values returned are those of the iteration with the lowest FE error (noise-weighted);
+the iteration stops when the values settle (rtol) or when the FE error has not improved for
+STALL_ITERATIONS iterations (``stop`` says which).
+
 Standard errors and the correlation matrix come from the corrected model's Jacobian (H with
 the final defect), in the sandwich form of stage 1.
 """
@@ -43,6 +47,7 @@ from material.params import MPA, Material, from_dict, to_dict
 from material.point import uniaxial_curve
 
 FE_MODEL_VERSION = f"fe-{numba_cache.SOURCE_HASH}"  # any kernel edit: new cache keys
+STALL_ITERATIONS = 2  # stop when the FE error has not improved for this many iterations
 
 
 def fe_forward(material: dict, condition: dict, options: dict) -> dict:
@@ -151,9 +156,11 @@ class FEFit:
     rmse_MPa: dict[str, float]  # noqa: N815 (per curve, FE at the final values)
     fe_runs: int
     iterations: list[dict]
-    converged: bool
+    converged: bool  # stop is "converged" or "stalled"
     fe_curves: list[np.ndarray]  # FE stress [MPa] at the data strains, final values
     fe_reached: list[np.ndarray]  # per curve, the data points the final FE runs reached
+    stop: str = "converged"  # converged (values settled), stalled, max_iterations
+    best_iteration: int = -1  # the iteration whose values are returned (lowest FE error)
 
 
 def _fe_on_data(result: dict, curve: TensileCurve) -> tuple[np.ndarray, np.ndarray]:
@@ -181,7 +188,8 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
     hi = np.array([hi_all[keys.index(k)] for k in names])
     bars = [BarPath.of(c) for c in curves]
     sigma = [noise_scale_MPa(c) for c in curves]
-    history, fe_runs, converged = [], 0, False
+    history, fe_runs, converged, stalled = [], 0, False, False
+    best = None  # (FE chi-square per point, iteration, x, FE on data, masks, defect)
 
     def material_at(xv: np.ndarray) -> Material:
         return with_values(base, dict(zip(names, map(float, xv), strict=True)))
@@ -209,12 +217,26 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
         masks = [m for _, m in on_data]
         fe_rms = _rms([(f - c.stress_MPa)[m] for (f, m), c in zip(on_data, curves,
                                                                   strict=True)])
+        fe_chi2 = float(np.mean(np.concatenate(
+            [(((f - c.stress_MPa) / s)[m]) ** 2 for (f, m), c, s in
+             zip(on_data, curves, sigma, strict=True)])))
         history.append({"iteration": k, "values": dict(zip(names, map(float, x), strict=True)),
-                        "fe_rmse_MPa": fe_rms, "fe_runs_computed": runner.computed})
+                        "fe_rmse_MPa": fe_rms, "fe_chi2_per_point": fe_chi2,
+                        "fe_runs_computed": runner.computed})
         say(f"iteration {k}: FE rmse {fe_rms:.4f} MPa at "
             + ", ".join(f"{n}={v:.5g}" for n, v in zip(names, x, strict=True)))
         defect = [f - h for (f, _), h in zip(on_data, bar(x), strict=True)]
+        if best is None or fe_chi2 < best[0]:
+            best = (fe_chi2, k, x, on_data, masks, defect)
         if converged or k == options.max_iterations:
+            break
+        if k - best[1] >= STALL_ITERATIONS:
+            # The fixed point of the defect correction is not exactly the FE least squares
+            # (module docstring): where the bar's Jacobian differs much from the FE one (the
+            # yield knee of the dog-bone, whose fillets yield later) the iterates can creep
+            # on while the FE error rises. The best FE iterate is the answer then.
+            stalled = True
+            say(f"stopped: the FE error has not improved since iteration {best[1]}")
             break
         if k and fe_rms > (1 + 1e-3) * history[-2]["fe_rmse_MPa"]:
             # the mix overshot along a poorly determined direction (B and n on curves that
@@ -226,6 +248,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
                        options.rtol * np.abs(x))
         converged = bool(np.all(np.abs(sol.x - x) <= tol))
         x = np.clip(accelerate.next(x, sol.x), lo, hi) if not converged else sol.x
+    _, best_k, x, on_data, masks, defect = best
     # Standard errors from the corrected model's Jacobian at the final defect, in MPa
     # (forward differences), sandwich form as in stage 1.
     base_r = corrected(x, defect, masks)
@@ -245,9 +268,10 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
     rmse = {c.curve_id: _rms([(f - c.stress_MPa)[m]])
             for (f, m), c in zip(on_data, curves, strict=True)}
     material = dataclasses.replace(material_at(x), name=f"{base.name}-fe-joint")
+    stop = "converged" if converged else "stalled" if stalled else "max_iterations"
     return FEFit(material, jc_values(material), dict(zip(names, map(float, se), strict=True)),
-                 cov / np.outer(safe, safe), names, rmse, fe_runs, history, converged,
-                 [f for f, _ in on_data], masks)
+                 cov / np.outer(safe, safe), names, rmse, fe_runs, history,
+                 stop != "max_iterations", [f for f, _ in on_data], masks, stop, best_k)
 
 
 class Anderson:

@@ -82,12 +82,14 @@ class StepResult:
     iterations: int = 0
     converged: bool = True
     skipped: str = ""
+    stop: str = ""  # of the step's FE fit: converged, stalled, max_iterations
 
     def as_dict(self) -> dict:
         return {"step": self.step.name, "free": list(self.step.free),
                 "curves": self.curve_ids, "values": self.values,
                 "std_errors": self.std_errors, "rmse_MPa": self.rmse_MPa,
                 "fe_iterations": self.iterations, "converged": self.converged,
+                "stop": self.stop,
                 **({"skipped": self.skipped} if self.skipped else {})}
 
 
@@ -151,7 +153,8 @@ def fit_stage2(curves: Sequence[TensileCurve], start: Material, runner,
             material = dataclasses.replace(fit.material, name=start.name)
             fe_runs += fit.fe_runs
             results.append(StepResult(step, ids, jc_values(material), fit.std_errors,
-                                      fit.rmse_MPa, len(fit.iterations) - 1, fit.converged))
+                                      fit.rmse_MPa, len(fit.iterations) - 1, fit.converged,
+                                      stop=fit.stop))
         else:
             out = runner.map([curve_task(material, c, options.thermal, options.mesh)
                               for c in picked])

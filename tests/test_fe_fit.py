@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+from fe_standin import StandInFE
 
 from calibration.fe_fit import Anderson, BarPath, FEFitOptions, curve_task, fe_forward, fit_fe
 from calibration.forward import ForwardRunner
@@ -40,6 +41,20 @@ def test_anderson_takes_the_plain_step_when_its_mix_would_leap() -> None:
     x1, g1 = np.array([1.0, 0.0]), np.array([1.999, 1e-6])
     np.testing.assert_array_equal(acc.next(x1, g1), g1)
     assert acc.xs == [] and acc.fs == []
+
+
+def test_fe_fit_returns_the_iterate_with_the_lowest_fe_error(table7) -> None:
+    """On SYNTHETIC stand-in FE curves (tests/fe_standin.py), from 8 % off in B and n."""
+    conditions = [crosshead(23, 10, 1.0), crosshead(23, 500, 1.0)]
+    curves = synthesize(table7, conditions, "adiabatic", 0.01, 2, model="fe",
+                        runner=StandInFE())
+    start = {"B_MPa": 1.08 * 38.7692, "n": 0.92 * 2.0875}
+    fit = fit_fe(curves, table7, StandInFE(), FEFitOptions(free=("B_MPa", "n")), start)
+    chi2 = [h["fe_chi2_per_point"] for h in fit.iterations]
+    assert fit.best_iteration == int(np.argmin(chi2))
+    assert fit.values["n"] == fit.iterations[fit.best_iteration]["values"]["n"]
+    assert fit.stop in ("converged", "stalled") and fit.converged
+    assert fit.values["n"] == pytest.approx(2.0875, rel=0.03)
 
 
 def test_homogeneous_bar_is_the_point_curve_at_the_crosshead_rate(table7) -> None:
