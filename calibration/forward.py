@@ -161,7 +161,8 @@ class ForwardRunner:
     """Evaluate ForwardTasks through the cache, on Dask or in this process.
 
     scheduler None and n_workers None or > 0: a ``distributed.LocalCluster`` of n_workers
-    processes (default one per core) with one thread each. scheduler an address: a Client on
+    processes (default one per core) with one thread each (and one Numba thread, unless
+    NUMBA_NUM_THREADS says otherwise). scheduler an address: a Client on
     that existing cluster (n_workers ignored). n_workers 0: no Dask, tasks run here one after
     another (debugging, tiny jobs). log_path: one JSON line per completed evaluation (key,
     task, wall time of the computation, cached or not). Use as a context manager.
@@ -185,8 +186,13 @@ class ForwardRunner:
         from distributed import Client, LocalCluster  # only the Dask modes need Dask
 
         if self.scheduler is None:
+            # one Numba thread per worker process: the processes use the cores (the FE
+            # runs of a map are independent), threads inside each would only contend
+            threads = os.environ.get("NUMBA_NUM_THREADS", "1")
             self._cluster = LocalCluster(n_workers=self.n_workers or _cores(), processes=True,
-                                         threads_per_worker=1, dashboard_address=None)
+                                         threads_per_worker=1, dashboard_address=None,
+                                         env={"NUMBA_NUM_THREADS": threads,
+                                              "OMP_NUM_THREADS": threads})
             self._client = Client(self._cluster)
         else:
             self._client = Client(self.scheduler)

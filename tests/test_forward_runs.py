@@ -169,3 +169,17 @@ def test_dataclass_results_with_arrays_round_trip_through_the_cache():
     nested = {"peak": np.float64(2.5), "grid": np.eye(2, dtype=np.int64), "tags": ("a", 1)}
     assert forward.decode(forward.encode(nested))["grid"].shape == (2, 2)
     assert forward.decode(forward.encode(nested))["tags"] == ["a", 1]
+
+
+def _numba_threads() -> int:
+    import numba  # noqa: PLC0415
+
+    return numba.config.NUMBA_NUM_THREADS
+
+
+def test_local_cluster_workers_use_one_numba_thread_each(tmp_path, monkeypatch):
+    # processes share the cores; Numba threads inside each worker would only contend
+    monkeypatch.delenv("NUMBA_NUM_THREADS", raising=False)
+    task = ForwardTask("test_forward_runs:_numba_threads", {}, "threads-1")
+    with ForwardRunner(tmp_path / "cache", n_workers=1, progress=False) as runner:
+        assert runner.map([task]) == [1]
