@@ -67,6 +67,7 @@ def report_markdown(d: Diagnosis, figure_names: list[str], comment: str) -> str:
         _values_table(base.fit), "",
         "Residual structure of the baseline (standardized residuals; chi-square per cell, "
         "data-format §4 covariates):", "", _structure_table(base), "",
+        "![residual structure](residual_structure.png)", "",
         "## Findings", "",
     ]
     if not d.findings:
@@ -127,8 +128,9 @@ def write_diagnosis(d: Diagnosis, out: Path, comment: str = "") -> list[Path]:
         name = f"finding_{k}_{f.effect}.png"
         figures.finding(d, f, worst_curves(d, f, 3), out / name)
         names.append(name)
+    figures.residual_structure(d, out / "residual_structure.png")
     atomic_write_text(out / "diagnosis.json", json.dumps(to_json(d), indent=2) + "\n")
     atomic_write_text(out / "report.md", report_markdown(d, names, comment))
     atomic_write_text(out / "log.jsonl", "".join(json.dumps(e) + "\n" for e in d.log))
     return [out / "diagnosis.json", out / "report.md", out / "log.jsonl",
-            *(out / n for n in names)]
+            out / "residual_structure.png", *(out / n for n in names)]

@@ -117,5 +117,35 @@ def finding(d, f, picks: list[int], path: Path) -> Path:
     return _save(fig, path)
 
 
+def residual_structure(d, path: Path) -> Path:
+    """The baseline's and the final model's standardized residuals, cell means along each
+    covariate of the structure tests, with the +-2 band that noise alone stays inside."""
+    fig, axes = plt.subplots(1, 4, figsize=(14, 3.6), dpi=110)
+    models = [("baseline JC", d.baseline, "o")]
+    if d.extended is not d.baseline:
+        models.append((d.extended.fit.spec.name.replace("johnson_cook+", "JC + "), d.extended,
+                       "s"))
+    for ax, key in zip(axes, ("strain_rate", "temperature", "plastic_strain",
+                              "elastic_strain"), strict=True):
+        for label, ev, marker in models:
+            s = ev.structure[key]
+            x = np.array([c[0] for c in s.cells])
+            z = np.array([c[1] * np.sqrt(c[2]) for c in s.cells])  # N(0, 1) on noise
+            ax.plot(x, z, marker, ms=3, mfc="none" if marker == "s" else None,
+                    label=f"{label}: chi2 {s.chi2:.0f} / {s.dof} cells, p {s.p_value:.1e}")
+        ax.axhspan(-2.0, 2.0, color="0.9", zorder=0)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_xscale("log" if key == "strain_rate" else "linear")
+        ax.set_xlabel({"strain_rate": "nominal strain rate [1/s]",
+                       "temperature": "initial temperature [°C]"}.get(
+                           key, key.replace("_", " ") + " [-]"))
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6)
+    axes[0].set_ylabel("cell mean residual x sqrt(points) [noise sd]")
+    fig.suptitle("Residual structure (grey: +-2, where noise alone stays 95 % of the time)",
+                 fontsize=10)
+    return _save(fig, path)
+
+
 def _true(d, strain: np.ndarray) -> np.ndarray:
     return np.log1p(strain) if d.measure == "engineering" else strain

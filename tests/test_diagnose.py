@@ -223,6 +223,7 @@ def test_pure_johnson_cook_with_noise_gives_no_finding_end_to_end(tmp_path) -> N
     # the baseline misses by the noise alone: 1 % of stresses of 5-70 MPa
     assert base["heldout_rmse_MPa"] < 1.1 * base["rmse_MPa"]
     assert "No finding" in (out / "report.md").read_text()
+    assert (out / "residual_structure.png").stat().st_size > 10_000
     assert len((out / "log.jsonl").read_text().splitlines()) >= 6  # fits, held out, tests
 
 
