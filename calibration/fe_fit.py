@@ -20,9 +20,11 @@ The gradient condition there uses H's Jacobian, so the fixed point differs from 
 least squares by a term of the size of (J_H - J_F)' r, which is at the noise level when the
 model fits; recovery is measured on SYNTHETIC FE data (tests/test_fe_fit.py).
 
-The values returned are those of the iteration with the lowest FE error (noise-weighted);
-the iteration stops when the values settle (rtol) or when the FE error has not improved for
-STALL_ITERATIONS iterations (``stop`` says which).
+The values returned are those of the iteration with the lowest FE error (noise-weighted).
+When an iteration raises the FE error, the next one goes halfway back towards the best
+values (at most MAX_HALVINGS times in a row; Anderson's history is dropped); the iteration
+stops when the values settle (rtol) or when the FE error has not improved for
+STALL_ITERATIONS + MAX_HALVINGS iterations (``stop`` says which).
 
 Standard errors and the correlation matrix come from the corrected model's Jacobian (H with
 the final defect), in the sandwich form of stage 1.
@@ -48,6 +50,7 @@ from material.point import uniaxial_curve
 
 FE_MODEL_VERSION = f"fe-{numba_cache.SOURCE_HASH}"  # any kernel edit: new cache keys
 STALL_ITERATIONS = 2  # stop when the FE error has not improved for this many iterations
+MAX_HALVINGS = 2  # steps back towards the best values when the FE error rises
 
 
 def fe_forward(material: dict, condition: dict, options: dict) -> dict:
@@ -190,6 +193,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
     sigma = [noise_scale_MPa(c) for c in curves]
     history, fe_runs, converged, stalled = [], 0, False, False
     best = None  # (FE chi-square per point, iteration, x, FE on data, masks, defect)
+    halvings = 0
 
     def material_at(xv: np.ndarray) -> Material:
         return with_values(base, dict(zip(names, map(float, xv), strict=True)))
@@ -226,11 +230,23 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
         say(f"iteration {k}: FE rmse {fe_rms:.4f} MPa at "
             + ", ".join(f"{n}={v:.5g}" for n, v in zip(names, x, strict=True)))
         defect = [f - h for (f, _), h in zip(on_data, bar(x), strict=True)]
-        if best is None or fe_chi2 < best[0]:
+        improved = best is None or fe_chi2 < best[0]
+        if improved:
             best = (fe_chi2, k, x, on_data, masks, defect)
         if converged or k == options.max_iterations:
             break
-        if k - best[1] >= STALL_ITERATIONS:
+        if not improved and halvings < MAX_HALVINGS:
+            # The FE error rose: the corrected model's step was too long where the defect
+            # itself moves with the values (theta_trans and m, whose thermal softening in the
+            # hot neck the homogeneous bar does not see). Back off halfway towards the best
+            # values and evaluate there, as a line search on the FE error.
+            halvings += 1
+            accelerate.reset()
+            x = best[2] + 0.5 * (x - best[2])
+            say(f"FE error rose: halfway back towards iteration {best[1]}")
+            continue
+        halvings = 0 if improved else halvings
+        if k - best[1] >= STALL_ITERATIONS + MAX_HALVINGS:
             # The fixed point of the defect correction is not exactly the FE least squares
             # (module docstring): where the bar's Jacobian differs much from the FE one (the
             # yield knee of the dog-bone, whose fillets yield later) the iterates can creep
@@ -238,10 +254,6 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
             stalled = True
             say(f"stopped: the FE error has not improved since iteration {best[1]}")
             break
-        if k and fe_rms > (1 + 1e-3) * history[-2]["fe_rmse_MPa"]:
-            # the mix overshot along a poorly determined direction (B and n on curves that
-            # end before they harden much): forget it and take a plain step from here
-            accelerate.reset()
         sol = least_squares(corrected, x, bounds=(lo, hi), args=(defect, masks),
                             x_scale="jac", diff_step=1e-6, xtol=1e-8, ftol=1e-8, gtol=1e-8)
         tol = np.where(np.array(names) == "theta_trans_K", options.theta_tol_K,
