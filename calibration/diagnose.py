@@ -259,7 +259,8 @@ class Diagnoser:
         fit = self.engineering.fit
         out = {"mesh": self.fe.options.mesh, "thermal": self.fe.options.thermal,
                "converged": fit.converged, "iterations": len(fit.iterations) - 1,
-               "fe_runs": fit.fe_runs, "values": fit.values, "std_errors": fit.std_errors,
+               "fe_runs": fit.fe_runs, "fe_runs_total": len(fit.iterations) * len(
+                   self.dataset.curves), "values": fit.values, "std_errors": fit.std_errors,
                "stop": fit.stop, "best_iteration": fit.best_iteration,
                "fe_rmse_MPa": fit.iterations[fit.best_iteration]["fe_rmse_MPa"],
                "dropped_points": self.engineering.dropped_points}

@@ -105,8 +105,9 @@ def _fe_section(d: Diagnosis) -> list[str]:
     lines = ["## FE baseline", "",
              f"Engineering curves: Johnson–Cook was fitted with the FE dog-bone model "
              f"(mesh {fe['mesh']}, {fe['thermal']}) in the loop by defect correction, "
-             f"{fe['iterations']} FE iterations, {fe['fe_runs']} FE runs computed "
-             f"({'converged' if fe['converged'] else 'NOT converged'}); FE RMSE at its values "
+             f"{fe['iterations']} FE iterations, {fe['fe_runs_total']} FE runs "
+             f"({fe['fe_runs']} computed by this run, the others from the cache; stop: "
+             f"{fe['stop']}, values of iteration {fe['best_iteration']}); FE RMSE at its values "
              f"{fe['fe_rmse_MPa']:.4f} MPa. Every model above is the homogeneous bar plus "
              "this fit's FE defect (necking, fillets, crosshead strain), held fixed.", ""]
     if fe["dropped_points"]:

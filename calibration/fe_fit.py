@@ -21,8 +21,9 @@ least squares by a term of the size of (J_H - J_F)' r, which is at the noise lev
 model fits; recovery is measured on SYNTHETIC FE data (tests/test_fe_fit.py).
 
 The values returned are those of the iteration with the lowest FE error (noise-weighted).
-When an iteration raises the FE error, the next one goes halfway back towards the best
-values (at most MAX_HALVINGS times in a row; Anderson's history is dropped); the iteration
+When an iteration raises the FE error by more than RISE_TOLERANCE, the next one goes
+halfway back towards the best values (at most MAX_HALVINGS times in a row; Anderson's
+history is dropped); the iteration
 stops when the values settle (rtol) or when the FE error has not improved for
 STALL_ITERATIONS + MAX_HALVINGS iterations (``stop`` says which).
 
@@ -50,7 +51,11 @@ from material.point import uniaxial_curve
 
 FE_MODEL_VERSION = f"fe-{numba_cache.SOURCE_HASH}"  # any kernel edit: new cache keys
 STALL_ITERATIONS = 2  # stop when the FE error has not improved for this many iterations
-MAX_HALVINGS = 2  # steps back towards the best values when the FE error rises
+MAX_HALVINGS = 2  # steps back towards the best values when the FE error rises ...
+RISE_TOLERANCE = 0.05  # ... by more than this (relative chi-square): not for the wobble
+# of FE runs at nearly equal values (+1.4 % on data/reference between Table 7 and a 0.1 %
+# move; a neck that develops differently at 40 °C gave +36 % once); the overshoot of the
+# theta_trans-m step there raised it by 17 %
 
 
 def fe_forward(material: dict, condition: dict, options: dict) -> dict:
@@ -235,7 +240,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
             best = (fe_chi2, k, x, on_data, masks, defect)
         if converged or k == options.max_iterations:
             break
-        if not improved and halvings < MAX_HALVINGS:
+        if fe_chi2 > (1 + RISE_TOLERANCE) * best[0] and halvings < MAX_HALVINGS:
             # The FE error rose: the corrected model's step was too long where the defect
             # itself moves with the values (theta_trans and m, whose thermal softening in the
             # hot neck the homogeneous bar does not see). Back off halfway towards the best
