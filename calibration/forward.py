@@ -190,7 +190,10 @@ class ForwardRunner:
             # runs of a map are independent), threads inside each would only contend
             threads = os.environ.get("NUMBA_NUM_THREADS", "1")
             self._cluster = LocalCluster(n_workers=self.n_workers or _cores(), processes=True,
-                                         threads_per_worker=1, dashboard_address=None,
+                                         # ":0", a free port: None still binds 8787
+                                         # and warns when it is taken (dask/distributed
+                                         # issue 8136)
+                                         threads_per_worker=1, dashboard_address=":0",
                                          env={"NUMBA_NUM_THREADS": threads,
                                               "OMP_NUM_THREADS": threads})
             self._client = Client(self._cluster)
