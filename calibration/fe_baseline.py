@@ -32,6 +32,7 @@ from calibration.fe_fit import (
     FEFit,
     FEFitOptions,
     curve_task,
+    fe_on_data,
     fit_fe,
 )
 from calibration.tensile_data import TensileCurve
@@ -103,7 +104,6 @@ def fe_check(curves: Sequence[TensileCurve], material: Material, fe: FEBaseline)
                              for c in curves])
     errors = []
     for r, c in zip(results, curves, strict=True):
-        reached = c.strain <= r["strain_eng"][-1] * (1 + 1e-12)
-        errors.append((np.interp(c.strain, r["strain_eng"], r["stress_eng_MPa"])
-                       - c.stress_MPa)[reached])
+        fe, reached = fe_on_data(r, c)
+        errors.append((fe - c.stress_MPa)[reached])
     return float(np.sqrt(np.mean(np.concatenate(errors) ** 2)))

@@ -171,7 +171,7 @@ class FEFit:
     best_iteration: int = -1  # the iteration whose values are returned (lowest FE error)
 
 
-def _fe_on_data(result: dict, curve: TensileCurve) -> tuple[np.ndarray, np.ndarray]:
+def fe_on_data(result: dict, curve: TensileCurve) -> tuple[np.ndarray, np.ndarray]:
     """FE engineering stress at the curve's strains, and the mask of points it reached."""
     reached = curve.strain <= result["strain_eng"][-1] * (1 + 1e-12)
     return (np.interp(curve.strain, result["strain_eng"], result["stress_eng_MPa"]),
@@ -222,7 +222,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
     for k in range(options.max_iterations + 1):
         results = fe(x)
         fe_runs += runner.computed
-        on_data = [_fe_on_data(r, c) for r, c in zip(results, curves, strict=True)]
+        on_data = [fe_on_data(r, c) for r, c in zip(results, curves, strict=True)]
         masks = [m for _, m in on_data]
         fe_rms = _rms([(f - c.stress_MPa)[m] for (f, m), c in zip(on_data, curves,
                                                                   strict=True)])

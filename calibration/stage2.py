@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from calibration.errors import InputError
-from calibration.fe_fit import FEFitOptions, curve_task, fit_fe
+from calibration.fe_fit import FEFitOptions, curve_task, fe_on_data, fit_fe
 from calibration.stage1 import CONDITION_TOLERANCE_C, RATE_TOLERANCE, jc_values
 from calibration.tensile_data import TensileCurve, crosshead_to_rate
 from material.params import Material
@@ -143,11 +143,7 @@ def fit_stage2(curves: Sequence[TensileCurve], start: Material, runner,
             continue
         if step.free:
             fit = fit_fe(picked, material, runner,
-                         FEFitOptions(mesh=options.mesh, thermal=options.thermal,
-                                      max_iterations=options.max_iterations,
-                                      rtol=options.rtol, theta_tol_K=options.theta_tol_K,
-                                      free=step.free,
-                                      anderson_memory=options.anderson_memory),
+                         dataclasses.replace(options, free=step.free),
                          progress=lambda line, s=step: say(f"{s.name}: {line}"))
             # one name for every step's FE runs: the name is part of their cache keys
             material = dataclasses.replace(fit.material, name=start.name)
@@ -161,9 +157,8 @@ def fit_stage2(curves: Sequence[TensileCurve], start: Material, runner,
             fe_runs += runner.computed
             rmse = {}
             for r, c in zip(out, picked, strict=True):
-                reached = c.strain <= r["strain_eng"][-1] * (1 + 1e-12)
-                err = np.interp(c.strain, r["strain_eng"], r["stress_eng_MPa"]) - c.stress_MPa
-                rmse[c.curve_id] = float(np.sqrt(np.mean(err[reached] ** 2)))
+                fe, reached = fe_on_data(r, c)
+                rmse[c.curve_id] = float(np.sqrt(np.mean((fe - c.stress_MPa)[reached] ** 2)))
             results.append(StepResult(step, ids, jc_values(material), rmse_MPa=rmse))
         say(f"{step.name}: " + ", ".join(f"{k}={results[-1].values[k]:.5g}"
                                           for k in step.free) + " FE rmse "
