@@ -7,6 +7,7 @@ IONOHEAL_DEBUG=1 to see the traceback instead.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import sys
 from pathlib import Path
@@ -215,8 +216,15 @@ def run_joint(args: argparse.Namespace, out: Path) -> str:
     import json  # noqa: PLC0415
 
     from calibration.fe_fit import FEFitOptions, fit_fe  # noqa: PLC0415
+    from calibration.stage2 import up_to_strain  # noqa: PLC0415
 
     dataset = _engineering_dataset(args, "joint")
+    if args.max_strain is not None:
+        if not 0.0 < args.max_strain:
+            raise InputError("calibrate --max-strain: expected a positive engineering "
+                             f"strain, got {args.max_strain:g}")
+        dataset = dataclasses.replace(dataset, curves=tuple(
+            up_to_strain(c, args.max_strain) for c in dataset.curves))
     base = params.load(args.params)
     out.mkdir(parents=True, exist_ok=True)
     with _forward_runner(args, out) as runner:
@@ -225,7 +233,8 @@ def run_joint(args: argparse.Namespace, out: Path) -> str:
     status = "converged" if fit.converged else "NOT converged"
     table = _write_table7(args, out, fit.material, f"FE joint fit, {status}")
     atomic_write_text(out / "joint.json", json.dumps({
-        "dataset": str(args.data), "mesh": args.mesh, "converged": fit.converged,
+        "dataset": str(args.data), "mesh": args.mesh, "max_strain": args.max_strain,
+        "converged": fit.converged,
         "stop": fit.stop, "best_iteration": fit.best_iteration,
         "values": fit.values, "std_errors": fit.std_errors,
         "correlation": {"names": list(fit.names), "matrix": fit.correlation.tolist()},
@@ -498,6 +507,10 @@ def build_parser() -> argparse.ArgumentParser:
                    "starting values")
     p.add_argument("--mesh", choices=("coarse", "default", "fine"), default="coarse",
                    help="FE mesh of --stage joint (coarse: 0.1 %% from fine at 150 %%)")
+    p.add_argument("--max-strain", type=float, default=None,
+                   help="--stage joint: fit every curve only up to this engineering strain "
+                   "(0.8 keeps the 40 and 60 °C curves before the adiabatic neck's thermal "
+                   "collapse; docs/calibration.md)")
     p.add_argument("--scheduler", default=None,
                    help="address of an existing Dask scheduler (default: a LocalCluster)")
     p.add_argument("--workers", type=int, default=None,

@@ -24,7 +24,9 @@ The values returned are those of the iteration with the lowest FE error (noise-w
 When an iteration raises the FE error by more than RISE_TOLERANCE, the next one goes
 halfway back towards the best values (at most MAX_HALVINGS times in a row; Anderson's
 history is dropped); the iteration
-stops when the values settle (rtol) or when the FE error has not improved for
+stops when the values settle (every move below rtol, or below SE_FRACTION of its standard
+error: the defect correction wobbles at the noise level, and a move a quarter of the
+uncertainty does not change what the result says) or when the FE error has not improved for
 STALL_ITERATIONS + MAX_HALVINGS iterations (``stop`` says which).
 
 Standard errors and the correlation matrix come from the corrected model's Jacobian (H with
@@ -50,6 +52,7 @@ from material.params import MPA, Material, from_dict, to_dict
 from material.point import uniaxial_curve
 
 FE_MODEL_VERSION = f"fe-{numba_cache.SOURCE_HASH}"  # any kernel edit: new cache keys
+SE_FRACTION = 0.25  # settled when every value moves less than this many standard errors
 STALL_ITERATIONS = 2  # stop when the FE error has not improved for this many iterations
 MAX_HALVINGS = 2  # steps back towards the best values when the FE error rises ...
 RISE_TOLERANCE = 0.05  # ... by more than this (relative chi-square): not for the wobble
@@ -218,6 +221,24 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
         return np.concatenate([((h + d - c.stress_MPa) / s)[m] for h, d, c, s, m in
                                zip(bar(xv), defect, curves, sigma, masks, strict=True)])
 
+    def standard_errors(xv: np.ndarray, defect: list[np.ndarray], masks: list[np.ndarray]
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """Standard errors and covariance from the corrected model's Jacobian (forward
+        differences) in MPa, sandwich form as in stage 1."""
+        base_r = corrected(xv, defect, masks)
+        J = np.empty((base_r.size, xv.size))
+        for j in range(xv.size):
+            h = 1e-6 * max(abs(xv[j]), 1e-3)
+            xp = xv.copy()
+            xp[j] += h
+            J[:, j] = (corrected(xp, defect, masks) - base_r) / h
+        weight = np.concatenate([s[m] for s, m in zip(sigma, masks, strict=True)])
+        J *= weight[:, None]
+        r = base_r * weight
+        bread = np.linalg.pinv(J.T @ J)
+        cov = bread @ ((J * r[:, None] ** 2).T @ J) @ bread * r.size / max(1, r.size - xv.size)
+        return np.sqrt(np.clip(np.diag(cov), 0.0, None)), cov
+
     accelerate = Anderson(np.maximum(np.abs(x), 1e-3), options.anderson_memory)
     for k in range(options.max_iterations + 1):
         results = fe(x)
@@ -263,24 +284,11 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
                             x_scale="jac", diff_step=1e-6, xtol=1e-8, ftol=1e-8, gtol=1e-8)
         tol = np.where(np.array(names) == "theta_trans_K", options.theta_tol_K,
                        options.rtol * np.abs(x))
+        tol = np.maximum(tol, SE_FRACTION * standard_errors(sol.x, defect, masks)[0])
         converged = bool(np.all(np.abs(sol.x - x) <= tol))
         x = np.clip(accelerate.next(x, sol.x), lo, hi) if not converged else sol.x
     _, best_k, x, on_data, masks, defect = best
-    # Standard errors from the corrected model's Jacobian at the final defect, in MPa
-    # (forward differences), sandwich form as in stage 1.
-    base_r = corrected(x, defect, masks)
-    J = np.empty((base_r.size, x.size))
-    for j in range(x.size):
-        h = 1e-6 * max(abs(x[j]), 1e-3)
-        xp = x.copy()
-        xp[j] += h
-        J[:, j] = (corrected(xp, defect, masks) - base_r) / h
-    weight = np.concatenate([s[m] for s, m in zip(sigma, masks, strict=True)])
-    J *= weight[:, None]
-    r = base_r * weight
-    bread = np.linalg.pinv(J.T @ J)
-    cov = bread @ ((J * r[:, None] ** 2).T @ J) @ bread * r.size / max(1, r.size - x.size)
-    se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    se, cov = standard_errors(x, defect, masks)
     safe = np.where(se > 0, se, 1.0)
     rmse = {c.curve_id: _rms([(f - c.stress_MPa)[m]])
             for (f, m), c in zip(on_data, curves, strict=True)}

@@ -26,6 +26,16 @@ of tests/test_stage2.py and on data/reference):
   alone; with one short curve each, 1 % noise scatters C by 2.9 % rms (7.9 % at worst over
   12 seeds, stand-in FE); the ten 23 °C yields give 1.0 % rms (1.7 % at worst), and every
   value of the sequence lands within 1.7 % of Table 7 (theta_trans within 0.23 K).
+- theta_trans and m are fitted on the 40 and 60 °C curves up to engineering strain 0.8
+  (THERMAL_STEP_MAX_STRAIN). Further on, the adiabatic neck at 40 °C heats past theta_trans
+  and softens away (data/reference: 8.5 MPa at 0.9, 2.8 MPa at 1.2; the 60 °C run stops at
+  0.905), and the strain where that collapse starts moves so steeply with the values that the
+  FE error jumps: two runs 0.1 % apart in the values differed 9x in that curve's chi-square,
+  and on the whole curves the step missed Table 7 by m -5.4 % and theta_trans +3.9 K from
+  Table 3. The flow stress level before the collapse carries theta_trans and m (through
+  1 - theta_hat^m at two temperatures above theta_trans); on it the step alone lands at
+  m -0.3 %, theta_trans +0.1 K (coarse FE on data/reference, from Table 3's m and
+  theta_trans). The step-6 comparison still runs the whole curves.
 
 A step whose curves are not in the dataset is skipped and the result says so.
 """
@@ -45,6 +55,9 @@ from calibration.tensile_data import TensileCurve, crosshead_to_rate
 from material.params import Material
 
 PEAK_SEARCH_STRAIN = 0.5  # the load maximum of the yield is before this engineering strain
+# The theta_trans-m step fits the 40 and 60 °C curves up to this engineering strain, before
+# the adiabatic neck's thermal collapse (module docstring).
+THERMAL_STEP_MAX_STRAIN = 0.8
 
 
 @dataclass(frozen=True)
@@ -56,6 +69,7 @@ class Step:
     conditions: tuple[tuple[float, float], ...]
     free: tuple[str, ...] = ()
     up_to_peak: bool = False  # only the points up to the load maximum
+    max_strain: float | None = None  # only the points up to this engineering strain
 
 
 RATES_23C = (*((23.0, v * 60.0) for v in (0.1, 1.0, 10.0, 100.0, 500.0)),  # mm/s
@@ -65,8 +79,8 @@ SEQUENCE = (
          ("A_MPa", "C"), True),
     Step("n (with B) from 23 °C, 500 mm/min", ((23, 500),), ("B_MPa", "n")),
     Step("check at 23 °C, 10/25/65/180 mm/min", ((23, 10), (23, 25), (23, 65), (23, 180))),
-    Step("theta_trans (with m) from 40 and 60 °C, 10 mm/min", ((40, 10), (60, 10)),
-         ("theta_trans_K", "m")),
+    Step("theta_trans (with m) from 40 and 60 °C, 10 mm/min (up to strain 0.8)",
+         ((40, 10), (60, 10)), ("theta_trans_K", "m"), max_strain=THERMAL_STEP_MAX_STRAIN),
     Step("n (with B) recalibrated at 23 °C, 500 mm/min", ((23, 500),), ("B_MPa", "n")),
     Step("compare at 40 and 60 °C, 10 mm/min", ((40, 10), (60, 10))),
 )
@@ -104,7 +118,16 @@ class Stage2Result:
 def up_to_load_maximum(curve: TensileCurve) -> TensileCurve:
     """The curve's points up to its largest stress before PEAK_SEARCH_STRAIN."""
     early = np.flatnonzero(curve.strain <= PEAK_SEARCH_STRAIN)
-    end = int(early[np.argmax(curve.stress_MPa[early])]) + 1
+    return _first(curve, int(early[np.argmax(curve.stress_MPa[early])]) + 1)
+
+
+def up_to_strain(curve: TensileCurve, max_strain: float) -> TensileCurve:
+    """The curve's points up to engineering strain ``max_strain``."""
+    end = int(np.searchsorted(curve.strain, max_strain * (1 + 1e-12), side="right"))
+    return _first(curve, end)
+
+
+def _first(curve: TensileCurve, end: int) -> TensileCurve:
     hist = curve.temperature_history_C
     return dataclasses.replace(curve, strain=curve.strain[:end],
                                stress_MPa=curve.stress_MPa[:end],
@@ -134,6 +157,8 @@ def fit_stage2(curves: Sequence[TensileCurve], start: Material, runner,
         picked = [c for t, v in step.conditions for c in curves_at(curves, t, v)]
         if step.up_to_peak:
             picked = [up_to_load_maximum(c) for c in picked]
+        if step.max_strain is not None:
+            picked = [up_to_strain(c, step.max_strain) for c in picked]
         ids = [c.curve_id for c in picked]
         if not picked:
             results.append(StepResult(step, ids, jc_values(material), skipped=(

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -123,6 +124,18 @@ def test_calibrate_joint_refuses_true_curves_with_one_line(tmp_path, table7) -> 
     assert out.returncode == 2 and "Traceback" not in out.stderr
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "expected measure 'engineering'" in lines[0]
+
+
+def test_calibrate_joint_refuses_a_non_positive_max_strain_with_one_line(tmp_path) -> None:
+    out = subprocess.run([sys.executable, "-m", "calibration.cli", "calibrate",
+                          "data/reference", "--stage", "joint", "--max-strain", "0",
+                          "--out", str(tmp_path / "o")], capture_output=True, text=True,
+                         cwd=Path(__file__).resolve().parents[1])
+    assert out.returncode == 2 and "Traceback" not in out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert lines == ["ionoheal: error: calibrate --max-strain: expected a positive engineering "
+                     "strain, got 0"]
+    assert not (tmp_path / "o").exists()  # refused before anything is written
 
 
 class _FakeRunner:

@@ -16,7 +16,13 @@ from fe_standin import StandInFE
 
 from calibration.fe_fit import FEFitOptions
 from calibration.stage1 import jc_values
-from calibration.stage2 import SEQUENCE, fit_stage2, up_to_load_maximum
+from calibration.stage2 import (
+    SEQUENCE,
+    THERMAL_STEP_MAX_STRAIN,
+    fit_stage2,
+    up_to_load_maximum,
+    up_to_strain,
+)
 from calibration.synth import CONDITION_SETS, crosshead, synthesize, write_synthetic
 from material import params
 
@@ -55,8 +61,16 @@ def test_a_step_without_its_curves_is_skipped_and_says_so(table7) -> None:
                         FEFitOptions(mesh="coarse"))
     by_name = {r.step.name: r for r in result.steps}
     assert by_name["compare at 40 and 60 °C, 10 mm/min"].skipped == ""  # 60 °C is there
-    theta = by_name["theta_trans (with m) from 40 and 60 °C, 10 mm/min"]
+    theta = by_name[SEQUENCE[3].name]
+    assert theta.step.free == ("theta_trans_K", "m")
     assert theta.curve_ids == ["T60C_10mmpmin"]
+
+
+def test_up_to_strain_cuts_the_thermal_step_curves(table7) -> None:
+    curve = [c for c in _paper_programme(table7, 6) if c.temperature_C == 40][0]
+    short = up_to_strain(curve, THERMAL_STEP_MAX_STRAIN)
+    assert short.strain[-1] <= THERMAL_STEP_MAX_STRAIN < curve.strain[short.strain.size]
+    np.testing.assert_array_equal(short.stress_MPa, curve.stress_MPa[:short.strain.size])
 
 
 def test_up_to_load_maximum_keeps_the_homogeneous_part(table7) -> None:
