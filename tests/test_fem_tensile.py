@@ -70,8 +70,12 @@ def dogbone_runs(table7):
     runs = {}
     # 500 mm/s runs to 1.5 only: beyond ~1.57 the adiabatic neck heats past theta_trans and
     # softens faster than it hardens (thermal runaway, docs/fem_tensile.md); Newton stops there.
+    # Mesh convergence is checked at 100 mm/min: above the rate kink at eps0 (10 mm/min sits
+    # on it), the fine mesh's yield corner costs half the solver work (docs/STATUS.md, issue
+    # 3); docs/fem_tensile.md has the 10 mm/min table from bench/tensile_convergence.py.
     for key, speed, mesh, strain in (("default_10", 10.0, "default", 2.0),
-                                     ("fine_10", 10.0, "fine", 1.5),  # compared at 1.5
+                                     ("default_100", 100.0, "default", 1.5),
+                                     ("fine_100", 100.0, "fine", 1.5),  # compared at 1.5
                                      ("default_500s", 500 * 60.0, "default", 1.5)):
         runs[key] = run_tensile(table7, TensileCondition(23.0, speed, strain, "adiabatic"),
                                 TensileOptions(mesh=mesh))
@@ -91,7 +95,8 @@ def test_dogbone_reaches_its_strain(dogbone_runs, key, strain) -> None:
 
 @pytest.mark.slow
 def test_mesh_convergence_of_engineering_stress_at_150_percent(dogbone_runs) -> None:
-    coarse, fine = dogbone_runs["default_10"], dogbone_runs["fine_10"]
+    coarse, fine = dogbone_runs["default_100"], dogbone_runs["fine_100"]
+    assert coarse.completed and fine.completed, (coarse.message, fine.message)
     s_default = np.interp(1.5, coarse.strain_eng, coarse.stress_eng_Pa)
     s_fine = np.interp(1.5, fine.strain_eng, fine.stress_eng_Pa)
     assert abs(s_default / s_fine - 1) < 0.02
