@@ -79,7 +79,8 @@ SEQUENCE = (
          ("A_MPa", "C"), True),
     Step("n (with B) from 23 °C, 500 mm/min", ((23, 500),), ("B_MPa", "n")),
     Step("check at 23 °C, 10/25/65/180 mm/min", ((23, 10), (23, 25), (23, 65), (23, 180))),
-    Step("theta_trans (with m) from 40 and 60 °C, 10 mm/min (up to strain 0.8)",
+    Step("theta_trans (with m) from 40 and 60 °C, 10 mm/min "
+         f"(up to strain {THERMAL_STEP_MAX_STRAIN:g})",
          ((40, 10), (60, 10)), ("theta_trans_K", "m"), max_strain=THERMAL_STEP_MAX_STRAIN),
     Step("n (with B) recalibrated at 23 °C, 500 mm/min", ((23, 500),), ("B_MPa", "n")),
     Step("compare at 40 and 60 °C, 10 mm/min", ((40, 10), (60, 10))),

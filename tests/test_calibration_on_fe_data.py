@@ -3,8 +3,9 @@
 The data are data/reference (SYNTHETIC: the Table 7 set through the default-mesh FE dog-bone,
 adiabatic, 1 % noise, data/reference/README.md); the fits run the coarse mesh from the
 paper's Table 3 (n 40 % off, m 19 %, theta_trans 7 K), on two Dask workers, as a user would.
-Each test takes a subset of the 22 curves so that CI can afford it (measured: the stage-2
-test about 5 min); bench/calibrate.py runs the whole dataset.
+The test takes a subset of the 22 curves so that CI can afford it (measured on the quiet
+2-core machine: 187 s; 216-221 s in fresh clones); bench/calibrate.py runs stage 2 on the
+whole dataset.
 """
 
 from __future__ import annotations
