@@ -83,7 +83,6 @@ def apply(state: State, walls: np.ndarray, dt: float, friction: float, r_p: floa
         _surface(state.x, state.v, state.m, state.k_contact, 1, wall[:3], wall[3:], np.zeros(3),
                  0.0, r_p, friction, dt, state.a, force, power, energy)
     state.energy_contact = float(energy.sum())
-    state.scratch["contact_force"] = force
     if np.any(power):
         dq = power * dt / state.m
         state.e += dq

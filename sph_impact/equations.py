@@ -54,15 +54,6 @@ def _art_power(ratio, n):
     return out
 
 
-@njit(cache=True)
-def _art_power(ratio, n):
-    """(W / W(dx))^n for the integer exponent n: repeated products, no pow() per pair."""
-    out = 1.0
-    for _ in range(n):
-        out *= ratio
-    return out
-
-
 @njit(cache=True, parallel=True)
 def rates(offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, L, G, heat, work_as,
           mu_max):

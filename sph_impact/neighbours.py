@@ -147,18 +147,16 @@ def update(state: State, force: bool = False) -> bool:
     sc = state.scratch
     radius = list_radius(state.h)
     if not force and "nbr" in sc:
-        d = state.x - state.x_ref
-        per = state.period
-        d = np.where(per > 0, d - per * np.floor(d / np.where(per > 0, per, 1.0) + 0.5), d)
-        moved = np.max(np.sum(d**2, axis=1)) if state.n else 0.0
-        if moved < (0.5 * SKIN * SUPPORT * state.h) ** 2:
+        if max_moved2(state.x, state.x_ref, state.period) < (0.5 * SKIN * SUPPORT * state.h) ** 2:
             return False
     period = state.period
     if np.any(period > 0) and np.any((period > 0) & (period < (2 * REACH + 1) * radius / REACH)):
         raise ValueError(f"periodic box {period} too small: each period must be at least "
                          f"{(2 * REACH + 1) * radius / REACH:.4g} m (2.5 list radii)")
-    sc.pop("nbr", None)  # free the old list first: the peak memory holds one list, not two
-    sc.pop("offsets", None)
+    # Free the old list first (the peak memory holds one list, not two) and the per-step
+    # scratch (L, G, A, ...): it is in the old particle order, and the step refills it.
+    for name in [k for k, v in sc.items() if isinstance(v, np.ndarray)]:
+        del sc[name]
     order, offsets, nbr = sorted_lists(state.x, cell_size(state.x, radius), radius * radius,
                                        REACH, state.origin, period)
     state.permute(order)
@@ -166,6 +164,19 @@ def update(state: State, force: bool = False) -> bool:
     sc["offsets"], sc["nbr"] = offsets, nbr
     sc["rebuilds"] = sc.get("rebuilds", 0) + 1  # diagnostics (bench)
     return True
+
+
+@njit(cache=True)
+def max_moved2(x, x_ref, period):
+    """Largest squared displacement since the last build (minimum image on periodic axes),
+    without the (n, 3) temporaries of the numpy expression."""
+    out = 0.0
+    for i in range(x.shape[0]):
+        d0 = wrap(x[i, 0] - x_ref[i, 0], period[0])
+        d1 = wrap(x[i, 1] - x_ref[i, 1], period[1])
+        d2 = wrap(x[i, 2] - x_ref[i, 2], period[2])
+        out = max(out, d0 * d0 + d1 * d1 + d2 * d2)
+    return out
 
 
 @njit(cache=True, parallel=True)

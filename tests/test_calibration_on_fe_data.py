@@ -3,9 +3,9 @@
 The data are data/reference (SYNTHETIC: the Table 7 set through the default-mesh FE dog-bone,
 adiabatic, 1 % noise, data/reference/README.md); the fits run the coarse mesh from the
 paper's Table 3 (n 40 % off, m 19 %, theta_trans 7 K), on two Dask workers, as a user would.
-The test takes a subset of the 22 curves so that CI can afford it (measured on the quiet
-2-core machine: 187 s; 216-221 s in fresh clones); bench/calibrate.py runs stage 2 on the
-whole dataset.
+The tests take subsets of the 22 curves so that CI can afford them (measured on the quiet
+2-core machine: stage 2 187 s, 216-221 s in fresh clones; joint 272 s); bench/calibrate.py
+runs stage 2 on the whole dataset.
 """
 
 from __future__ import annotations
@@ -14,10 +14,17 @@ from pathlib import Path
 
 import pytest
 
-from calibration.fe_fit import FEFitOptions
+from calibration.fe_fit import FEFitOptions, fit_fe
 from calibration.forward import ForwardRunner
+from calibration.point_fit import JC_FREE
 from calibration.stage1 import jc_values
-from calibration.stage2 import SEQUENCE, curves_at, fit_stage2
+from calibration.stage2 import (
+    SEQUENCE,
+    THERMAL_STEP_MAX_STRAIN,
+    curves_at,
+    fit_stage2,
+    up_to_strain,
+)
 from calibration.tensile_data import read_tensile_dataset
 from material import params
 
@@ -55,3 +62,23 @@ def test_stage2_from_table3_recovers_table7_on_fe_data(tmp_path) -> None:
         result = fit_stage2(curves, params.load("table3"), runner, CI_OPTIONS, tuning)
     assert all(r.converged and not r.skipped for r in result.steps)
     _assert_recovers_table7(result.values)
+
+
+@pytest.mark.slow
+def test_joint_fit_from_table3_recovers_table7_on_fe_data(tmp_path) -> None:
+    """The joint mode (all six values on all curves at once, as `calibrate --stage joint
+    --max-strain 0.8` does) on five curves: 23 °C at 60 and 500 mm/min and 500 mm/s, 40 and
+    60 °C at 10 mm/min, every one cut at strain 0.8 (past it the 40 °C neck collapses
+    thermally, stage2.THERMAL_STEP_MAX_STRAIN). Measured (session 4): A -0.60 %, B -1.66 %,
+    n -1.61 %, C +0.19 %, m -1.57 %, theta_trans +0.32 K, 40 FE runs, 272 s. No
+    standard-error check here: the coarse mesh's bias against the default-mesh data is not
+    in them (A, m and theta_trans came out 3.5-3.9 SE off); tests/test_fe_fit.py checks the
+    standard errors where model and data share the mesh."""
+    curves = _reference(((23, 60.0), (23, 500.0), (23, 30000.0), (40, 10.0), (60, 10.0)))
+    assert len(curves) == 5
+    cut = [up_to_strain(c, THERMAL_STEP_MAX_STRAIN) for c in curves]
+    with ForwardRunner(tmp_path / "cache", n_workers=2, progress=False) as runner:
+        fit = fit_fe(cut, params.load("table3"), runner, CI_OPTIONS)
+    assert fit.converged
+    assert fit.names == JC_FREE  # all six free
+    _assert_recovers_table7(fit.values)

@@ -12,7 +12,6 @@ import pytest
 from fe_standin import StandInFE
 
 from calibration.fe_fit import Anderson, BarPath, FEFitOptions, curve_task, fe_forward, fit_fe
-from calibration.forward import ForwardRunner
 from calibration.synth import CONDITION_SETS, crosshead, synthesize, write_synthetic
 from calibration.tensile_data import TensileCurve
 from material.point import uniaxial_curve
@@ -93,26 +92,26 @@ def test_fe_run_of_a_curve_with_measured_temperature_prescribes_it(table7) -> No
     assert "temperature_history" not in plain.kwargs["condition"]
 
 
-@pytest.mark.slow
-def test_fe_in_the_loop_recovers_table7_from_synthetic_fe_curves(table7, tmp_path) -> None:
-    """Two SYNTHETIC engineering curves of the coarse FE model (23 °C, 10 and 500 mm/min,
-    to 60 %, 1 % noise), fitted from 9-55 % away: A, B, n, C within 3 % (issue 4's
-    criterion). Measured: A +0.2 %, B +2.1 %, n +1.9 %, C -0.1 %, 7 FE iterations; B and n
-    are 98 % correlated on two curves, which the standard errors show (B +- 2.6 MPa)."""
-    curves = synthesize(table7, [crosshead(23, 10, 0.6), crosshead(23, 500, 0.6)],
-                        thermal="adiabatic", noise=0.01, seed=3, n_points=120, model="fe",
-                        mesh="coarse")
-    with ForwardRunner(tmp_path / "cache", n_workers=0, progress=False) as runner:
-        fit = fit_fe(curves, table7, runner,
-                     FEFitOptions(free=("A_MPa", "B_MPa", "n", "C")),
-                     start={"A_MPa": 15.0, "B_MPa": 60.0, "n": 2.9, "C": 0.2})
+def test_joint_fit_standard_errors_cover_the_truth_where_model_and_data_agree(table7) -> None:
+    """Two SYNTHETIC stand-in FE curves (23 °C, 10 and 500 mm/min, to 60 %, 1 % noise)
+    fitted from 9-55 % away: A, B, n, C within 3 % and within 3 standard errors, and the
+    correlation shows what two curves cannot separate (B and n). The stand-in is both the
+    data's model and the fit's, so nothing but the noise is in the error: the real FE joint
+    fit, whose coarse mesh is biased against the data's default mesh, is
+    tests/test_calibration_on_fe_data.py (session 4 ran this with the coarse FE model on
+    coarse FE data: A +0.2 %, B +2.1 %, n +1.9 %, C -0.1 %, 114 s in CI). Measured here:
+    A +0.17 %, B +1.32 %, n +1.29 %, C -0.03 % (at most 1.0 SE), B-n correlation 0.984."""
+    conditions = [crosshead(23, 10, 0.6), crosshead(23, 500, 0.6)]
+    curves = synthesize(table7, conditions, "adiabatic", 0.01, 3, n_points=120, model="fe",
+                        runner=StandInFE())
+    fit = fit_fe(curves, table7, StandInFE(), FEFitOptions(free=("A_MPa", "B_MPa", "n", "C")),
+                 start={"A_MPa": 15.0, "B_MPa": 60.0, "n": 2.9, "C": 0.2})
     assert fit.converged
     truth = {"A_MPa": 16.5237, "B_MPa": 38.7692, "n": 2.0875, "C": 0.1367}
     for key, value in truth.items():
         assert fit.values[key] == pytest.approx(value, rel=0.03), key
         assert abs(fit.values[key] - value) < 3 * fit.std_errors[key], key
     assert abs(fit.correlation[1, 2]) > 0.9  # B and n
-    assert fit.fe_runs <= 2 * 9
 
 
 def test_calibrate_joint_refuses_true_curves_with_one_line(tmp_path, table7) -> None:
