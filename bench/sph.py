@@ -28,6 +28,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 DEFAULT_CASE = ROOT / "bench" / "cases" / "pysph_impact3d.toml"
+# 9.5x in N (15k-130k particles on the default case). Not 1.0 mm: at 3.8k particles the plate
+# is two particles thick, most particles sit on a surface (42 neighbours against 63-70 in the
+# bulk), and below step.PARALLEL_MIN the step runs on one thread, so the coarsest size measured
+# the surface share and the threading switch rather than the cost growth of the solver.
+SCALING_SPACINGS = "0.7,0.5,0.33"
 
 
 def _reset_peak_rss() -> None:
@@ -120,11 +125,21 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=40)
     ap.add_argument("--warmup", type=int, default=3)
     ap.add_argument("--scaling", action="store_true",
-                    help="spacings 1.0, 0.7, 0.5 mm of the case (8x in N)")
+                    help="run the case at --spacings, one process each: exponent of wall time "
+                    "in N and the marginal memory per particle")
+    ap.add_argument("--spacings", default=SCALING_SPACINGS,
+                    help="comma-separated spacings [mm] of --scaling (default %(default)s)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     if args.scaling:
-        out = scaling(args.case, [1.0, 0.7, 0.5], args.steps)
+        try:
+            spacings = [float(v) for v in args.spacings.split(",")]
+        except ValueError:
+            sys.exit(f"bench/sph.py: error: --spacings: expected comma-separated numbers [mm], "
+                     f"got {args.spacings!r}")
+        if len(spacings) < 2 or min(spacings) <= 0:
+            sys.exit("bench/sph.py: error: --spacings: expected at least two positive spacings")
+        out = scaling(args.case, spacings, args.steps)
     else:
         out = measure(args.case, args.spacing_mm, args.steps, args.warmup)
     print(json.dumps(out, indent=None if args.json else 2))

@@ -136,8 +136,8 @@ def rates(offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, L, G, h
 def forces(offsets, nbr, x, v, m, rho, cs, s, p, R, av, h, kernel, num, period, A, a):
     """Sweep 2: acceleration from stress, artificial stress and viscosity into a.
 
-    A (n, 6) is scratch for sigma / rho^2 (xx, yy, zz, xy, xz, yz), filled first so that the
-    pair loop does no division per neighbour."""
+    A (n, >= 6) is scratch for sigma / rho^2 (xx, yy, zz, xy, xz, yz in its first six
+    columns), filled first so that the pair loop does no division per neighbour."""
     n = x.shape[0]
     alpha, beta, eta = num[nm.ALPHA], num[nm.BETA], num[nm.ETA]
     as_n, w_dx = int(num[nm.AS_N]), num[nm.W_DX]

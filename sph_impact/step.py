@@ -79,10 +79,14 @@ def stress_update(state: State, dt: float) -> None:
 
 
 def internal_forces(state: State, v: np.ndarray | None = None) -> None:
-    """a from stress, artificial stress and viscosity; the viscosity sees v (default state.v)."""
+    """a from stress, artificial stress and viscosity; the viscosity sees v (default state.v).
+
+    Its scratch for sigma / rho^2 is G's memory: G is dead from the stress update to the next
+    step's sweep 1, which refills it (48 bytes a particle fewer at the peak)."""
     sc = state.scratch
+    G = _scratch(state, "G", (state.n, 3, 3))
     equations.forces(sc["offsets"], sc["nbr"], state.x, state.v if v is None else v, state.m,
                      state.rho, state.cs,
                      state.s, state.p, state.R, state.av_switch, state.h, state.kernel,
                      state.num, state.period,
-                     _scratch(state, "A", (state.n, 6)), state.a)
+                     G.reshape(state.n, 9), state.a)
