@@ -61,7 +61,7 @@ def measure(case_path: Path, spacing_mm: float | None, steps: int, warmup: int) 
     from sph_impact.integrator import time_step
     from sph_impact.kernels import SUPPORT
     from sph_impact.neighbours import count_within
-    from sph_impact.step import initialize, step
+    from sph_impact.step import PARALLEL_MIN, initialize, step
 
     case = load_case(case_path).with_overrides(spacing_mm=spacing_mm)
     state = build_state(case)
@@ -81,8 +81,8 @@ def measure(case_path: Path, spacing_mm: float | None, steps: int, warmup: int) 
         sc = state.scratch
         pairs += count_within(sc["offsets"], sc["nbr"], state.x, (SUPPORT * state.h) ** 2,
                               state.period)
-    threads = numba.get_num_threads()
     n = state.n
+    threads = 1 if n < PARALLEL_MIN else numba.get_num_threads()  # what step() used
     mean_pairs = pairs / steps
     return {
         "case": case.name, "spacing_mm": state.dx * 1e3, "particles": n, "steps": steps,

@@ -186,16 +186,23 @@ class ForwardRunner:
         from distributed import Client, LocalCluster  # only the Dask modes need Dask
 
         if self.scheduler is None:
-            # one Numba thread per worker process: the processes use the cores (the FE
-            # runs of a map are independent), threads inside each would only contend
+            import dask  # noqa: PLC0415
+
+            # One Numba thread per worker process: the processes use the cores (the FE runs
+            # of a map are independent), threads inside each would only contend. Set before
+            # the worker's interpreter starts (Dask's pre-spawn environment): passed as the
+            # nanny's env= it came too late, each worker ran two threads, and two workers
+            # took 24 s per coarse 40 °C FE run against 15.6 s (session 5).
             threads = os.environ.get("NUMBA_NUM_THREADS", "1")
-            self._cluster = LocalCluster(n_workers=self.n_workers or _cores(), processes=True,
-                                         # ":0", a free port: None still binds 8787
-                                         # and warns when it is taken (dask/distributed
-                                         # issue 8136)
-                                         threads_per_worker=1, dashboard_address=":0",
-                                         env={"NUMBA_NUM_THREADS": threads,
-                                              "OMP_NUM_THREADS": threads})
+            key = "distributed.nanny.pre-spawn-environ"
+            spawn_env = {**dask.config.get(key, {}), "NUMBA_NUM_THREADS": threads,
+                         "OMP_NUM_THREADS": threads}
+            with dask.config.set({key: spawn_env}):
+                self._cluster = LocalCluster(
+                    n_workers=self.n_workers or _cores(), processes=True,
+                    # ":0", a free port: None still binds 8787 and warns when it is taken
+                    # (dask/distributed issue 8136)
+                    threads_per_worker=1, dashboard_address=":0")
             self._client = Client(self._cluster)
         else:
             self._client = Client(self.scheduler)

@@ -35,14 +35,20 @@ _B_SHAPE_MIN = 0.05
 
 
 @njit(cache=True)
-def _times_inverse(Q, B, rho):
-    """Q B^-1 (no LAPACK call per particle); Q / rho, the uncorrected gradient, when B is
-    nearly singular (a particle with a few neighbours on a sheet or a line)."""
+def _times_inverse(out, Q, B, rho):
+    """out = Q B^-1 (no LAPACK call per particle); Q / rho, the uncorrected gradient, when B
+    is nearly singular (a particle with a few neighbours on a sheet or a line)."""
     det = linalg3.det(B)
     tr = (B[0, 0] + B[1, 1] + B[2, 2]) / 3.0
     if not (tr > 0.01 * rho and det > _B_SHAPE_MIN * tr * tr * tr):
-        return Q / rho
-    return linalg3.mul(Q, linalg3.inv(B))
+        for a in range(3):
+            for b in range(3):
+                out[a, b] = Q[a, b] / rho
+        return
+    inv = linalg3.inv(B)
+    for a in range(3):
+        for b in range(3):
+            out[a, b] = Q[a, 0] * inv[0, b] + Q[a, 1] * inv[1, b] + Q[a, 2] * inv[2, b]
 
 
 @njit(cache=True)
@@ -123,10 +129,16 @@ def rates(offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, L, G, h
                 rg1 = r01 * mg0 + r11 * mg1 + r12 * mg2
                 rg2 = r02 * mg0 + r12 * mg1 + r22 * mg2
                 was += fn * (u0 * rg0 + u1 * rg1 + u2 * rg2)
-        B = np.array([[b00, b01, b02], [b10, b11, b12], [b20, b21, b22]])
-        Gi = np.array([[g00, g01, g02], [g10, g11, g12], [g20, g21, g22]])
-        L[i] = _times_inverse(Gi, B, rhoi)
-        G[i] = Gi
+        # written entry by entry: nested-list array literals cost heap allocations per particle
+        B = np.empty((3, 3))
+        B[0, 0], B[0, 1], B[0, 2] = b00, b01, b02
+        B[1, 0], B[1, 1], B[1, 2] = b10, b11, b12
+        B[2, 0], B[2, 1], B[2, 2] = b20, b21, b22
+        Gi = G[i]
+        Gi[0, 0], Gi[0, 1], Gi[0, 2] = g00, g01, g02
+        Gi[1, 0], Gi[1, 1], Gi[1, 2] = g10, g11, g12
+        Gi[2, 0], Gi[2, 1], Gi[2, 2] = g20, g21, g22
+        _times_inverse(L[i], Gi, B, rhoi)
         heat[i] = q
         work_as[i] = was
         mu_max[i] = mumax

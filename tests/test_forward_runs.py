@@ -171,15 +171,22 @@ def test_dataclass_results_with_arrays_round_trip_through_the_cache():
     assert forward.decode(forward.encode(nested))["tags"] == ["a", 1]
 
 
-def _numba_threads() -> int:
+def _numba_threads() -> list:
+    """Numba's thread count in the worker, and NUMBA_NUM_THREADS as the process started
+    (/proc/self/environ: the environment at exec, before any import could read it)."""
     import numba  # noqa: PLC0415
 
-    return numba.config.NUMBA_NUM_THREADS
+    at_start = dict(item.split("=", 1) for item in
+                    Path("/proc/self/environ").read_text().split("\0") if "=" in item)
+    return [numba.config.NUMBA_NUM_THREADS, at_start.get("NUMBA_NUM_THREADS")]
 
 
+@pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="needs Linux /proc")
 def test_local_cluster_workers_use_one_numba_thread_each(tmp_path, monkeypatch):
-    # processes share the cores; Numba threads inside each worker would only contend
+    # processes share the cores; Numba threads inside each worker would only contend. The
+    # variable must be there when the worker starts: set later (the nanny's env=), the worker
+    # reported one thread but ran two (two workers took 24 s a run against 15.6 s)
     monkeypatch.delenv("NUMBA_NUM_THREADS", raising=False)
-    task = ForwardTask("test_forward_runs:_numba_threads", {}, "threads-1")
+    task = ForwardTask("test_forward_runs:_numba_threads", {}, "threads-2")
     with ForwardRunner(tmp_path / "cache", n_workers=1, progress=False) as runner:
-        assert runner.map([task]) == [1]
+        assert runner.map([task]) == [[1, "1"]]
