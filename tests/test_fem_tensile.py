@@ -1,6 +1,10 @@
 """Tier 2b: the FE tensile model — homogeneous bar against the material point, small-strain
 stiffness, mesh convergence, 200 % strain on the dog-bone, adiabatic self-heating."""
 
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
+
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -66,20 +70,33 @@ def test_small_strain_force_equals_EA_delta_over_L(table7) -> None:
 
 @pytest.fixture(scope="module")
 def dogbone_runs(table7):
-    """The expensive dog-bone runs, shared by the tests below."""
-    runs = {}
+    """The expensive dog-bone runs, shared by the tests below, on two processes of one Numba
+    thread each: SuperLU is serial, so one process on two threads leaves a core idle most of
+    the time. NUMBA_NUM_THREADS must be in the environment the children start with (read at
+    import); without it the two children ran two threads each and gained only 9 %."""
     # 500 mm/s runs to 1.5 only: beyond ~1.57 the adiabatic neck heats past theta_trans and
     # softens faster than it hardens (thermal runaway, docs/fem_tensile.md); Newton stops there.
     # Mesh convergence is checked at 100 mm/min: above the rate kink at eps0 (10 mm/min sits
     # on it), the fine mesh's yield corner costs half the solver work (docs/STATUS.md, issue
     # 3); docs/fem_tensile.md has the 10 mm/min table from bench/tensile_convergence.py.
-    for key, speed, mesh, strain in (("default_10", 10.0, "default", 2.0),
-                                     ("default_100", 100.0, "default", 1.5),
-                                     ("fine_100", 100.0, "fine", 1.5),  # compared at 1.5
-                                     ("default_500s", 500 * 60.0, "default", 1.5)):
-        runs[key] = run_tensile(table7, TensileCondition(23.0, speed, strain, "adiabatic"),
-                                TensileOptions(mesh=mesh))
-    return runs
+    runs = (("fine_100", 100.0, "fine", 1.5),  # compared at 1.5; the longest runs first
+            ("default_10", 10.0, "default", 2.0),
+            ("default_500s", 500 * 60.0, "default", 1.5),
+            ("default_100", 100.0, "default", 1.5))
+    saved = os.environ.get("NUMBA_NUM_THREADS")
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    try:
+        with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {key: pool.submit(run_tensile, table7,
+                                        TensileCondition(23.0, speed, strain, "adiabatic"),
+                                        TensileOptions(mesh=mesh))
+                       for key, speed, mesh, strain in runs}
+            return {key: f.result() for key, f in futures.items()}
+    finally:
+        if saved is None:
+            del os.environ["NUMBA_NUM_THREADS"]
+        else:
+            os.environ["NUMBA_NUM_THREADS"] = saved
 
 
 @pytest.mark.slow
