@@ -3,9 +3,8 @@
 The data are data/reference (SYNTHETIC: the Table 7 set through the default-mesh FE dog-bone,
 adiabatic, 1 % noise, data/reference/README.md); the fits run the coarse mesh from the
 paper's Table 3 (n 40 % off, m 19 %, theta_trans 7 K), on two Dask workers, as a user would.
-The tests take subsets of the 22 curves so that CI can afford them (measured on the quiet
-2-core machine: stage 2 187 s, 216-221 s in fresh clones; joint 272 s); bench/calibrate.py
-runs stage 2 on the whole dataset.
+The tests take subsets of the 22 curves so that CI can afford them (fresh clone, session 5:
+stage 2 223 s, joint 280 s); bench/calibrate.py runs stage 2 on the whole dataset.
 """
 
 from __future__ import annotations
@@ -70,7 +69,7 @@ def test_joint_fit_from_table3_recovers_table7_on_fe_data(tmp_path) -> None:
     --max-strain 0.8` does) on five curves: 23 °C at 60 and 500 mm/min and 500 mm/s, 40 and
     60 °C at 10 mm/min, every one cut at strain 0.8 (past it the 40 °C neck collapses
     thermally, stage2.THERMAL_STEP_MAX_STRAIN). Measured (session 4): A -0.60 %, B -1.66 %,
-    n -1.61 %, C +0.19 %, m -1.57 %, theta_trans +0.32 K, 40 FE runs, 272 s. No
+    n -1.61 %, C +0.19 %, m -1.57 %, theta_trans +0.32 K, 40 FE runs, 280 s. No
     standard-error check here: the coarse mesh's bias against the default-mesh data is not
     in them (A, m and theta_trans came out 3.5-3.9 SE off); tests/test_fe_fit.py checks the
     standard errors where model and data share the mesh."""
