@@ -54,14 +54,13 @@ def _peak_rss_mb() -> float:
 
 
 def measure(case_path: Path, spacing_mm: float | None, steps: int, warmup: int) -> dict:
-    import numba
 
     from sph_impact import load_case
     from sph_impact.bodies import build_state
     from sph_impact.integrator import time_step
     from sph_impact.kernels import SUPPORT
     from sph_impact.neighbours import count_within
-    from sph_impact.step import PARALLEL_MIN, initialize, step
+    from sph_impact.step import initialize, step, step_threads
 
     case = load_case(case_path).with_overrides(spacing_mm=spacing_mm)
     state = build_state(case)
@@ -82,7 +81,7 @@ def measure(case_path: Path, spacing_mm: float | None, steps: int, warmup: int) 
         pairs += count_within(sc["offsets"], sc["nbr"], state.x, (SUPPORT * state.h) ** 2,
                               state.period)
     n = state.n
-    threads = 1 if n < PARALLEL_MIN else numba.get_num_threads()  # what step() used
+    threads = step_threads(n)
     mean_pairs = pairs / steps
     return {
         "case": case.name, "spacing_mm": state.dx * 1e3, "particles": n, "steps": steps,

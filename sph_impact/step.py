@@ -14,11 +14,15 @@ from sph_impact.state import State
 PARALLEL_MIN = 5000
 
 
+def step_threads(n: int) -> int:
+    """The Numba threads a step of n particles runs on."""
+    return 1 if n < PARALLEL_MIN else numba.get_num_threads()
+
+
 def step(state: State, dt: float) -> None:
     """Advance the state from t^n to t^{n+1} = t^n + dt (leapfrog, see integrator)."""
     threads = numba.get_num_threads()
-    if state.n < PARALLEL_MIN and threads > 1:
-        numba.set_num_threads(1)
+    numba.set_num_threads(step_threads(state.n))
     try:
         _step(state, dt)
     finally:

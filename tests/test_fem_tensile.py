@@ -4,6 +4,7 @@ stiffness, mesh convergence, 200 % strain on the dog-bone, adiabatic self-heatin
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -83,20 +84,13 @@ def dogbone_runs(table7):
             ("default_10", 10.0, "default", 2.0),
             ("default_500s", 500 * 60.0, "default", 1.5),
             ("default_100", 100.0, "default", 1.5))
-    saved = os.environ.get("NUMBA_NUM_THREADS")
-    os.environ["NUMBA_NUM_THREADS"] = "1"
-    try:
-        with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = {key: pool.submit(run_tensile, table7,
-                                        TensileCondition(23.0, speed, strain, "adiabatic"),
-                                        TensileOptions(mesh=mesh))
-                       for key, speed, mesh, strain in runs}
-            return {key: f.result() for key, f in futures.items()}
-    finally:
-        if saved is None:
-            del os.environ["NUMBA_NUM_THREADS"]
-        else:
-            os.environ["NUMBA_NUM_THREADS"] = saved
+    with (mock.patch.dict(os.environ, {"NUMBA_NUM_THREADS": "1"}),
+          ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool):
+        futures = {key: pool.submit(run_tensile, table7,
+                                    TensileCondition(23.0, speed, strain, "adiabatic"),
+                                    TensileOptions(mesh=mesh))
+                   for key, speed, mesh, strain in runs}
+        return {key: f.result() for key, f in futures.items()}
 
 
 @pytest.mark.slow
