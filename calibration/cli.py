@@ -108,14 +108,20 @@ def cmd_synth(args: argparse.Namespace) -> None:
 def cmd_tensile(args: argparse.Namespace) -> int:
     from tqdm import tqdm  # noqa: PLC0415 - keeps the light commands fast to start
 
-    from fem_tensile import TensileCondition, TensileOptions, run_tensile  # noqa: PLC0415
+    from fem_tensile import (  # noqa: PLC0415
+        SolverOptions,
+        TensileCondition,
+        TensileOptions,
+        run_tensile,
+    )
 
     mat = _material(args.params, args.extension)
     condition = TensileCondition(args.temperature_C, args.crosshead_mm_per_min,
                                  args.max_strain, args.thermal)
     fields_at = tuple(float(s) for s in args.fields_at.split(",") if s) if args.fields_at else ()
     options = TensileOptions(mesh=args.mesh, thickness_mm=args.thickness_mm,
-                             fields_at_strain=fields_at)
+                             fields_at_strain=fields_at,
+                             solver=SolverOptions(inertia=not args.quasi_static))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with tqdm(total=args.max_strain, unit="strain", bar_format="{l_bar}{bar}| {n:.3f}/"
@@ -488,6 +494,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--thermal", choices=("adiabatic", "isothermal"), default="adiabatic")
     p.add_argument("--mesh", choices=("coarse", "default", "fine"), default="default")
     p.add_argument("--thickness-mm", type=float, default=2.0)
+    p.add_argument("--quasi-static", action="store_true",
+                   help="no inertia: fails where the neck snaps back (docs/fem_tensile.md)")
     p.add_argument("--fields-at", default="0.5,1.0,1.5,2.0",
                    help="engineering strains at which VTU fields are written (comma list)")
     p.add_argument("--extension", action="append", metavar="NAME[:coef=value,...]")

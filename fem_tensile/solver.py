@@ -10,6 +10,18 @@ at once (the yield corner). After ``max_cuts`` halvings in a row the run stops w
 :class:`ConvergenceError`, keeping everything computed so far. Steps grow again by ``grow``
 after easy convergence, but only ``hold_after_cut`` steps after the last cut.
 
+Inertia (``inertia=True``, the default): each step is a backward-Euler step in time,
+M (u - u_n - dt v_n) / dt^2 + f_int(u) = 0 with the lumped mass M (rho0 times the element
+volume, an eighth to each node) and v = (u - u_n) / dt afterwards. Why: at 500 mm/s the
+thermally softening neck snaps back (the load falls faster than the rest of the specimen can
+unload elastically), so past ~155 % there is no quasi-static equilibrium near the last one
+and no step cutting finds one; the real specimen passes it dynamically. M / dt^2 grows as the
+step is cut, so a cut step always converges in the end. Backward Euler damps the elastic
+ringing that the snap starts (periods of 0.1-1 ms against load steps of ms to s), and where the
+motion is steady, as in the whole test at 10-500 mm/min, the inertia force is M a ~ 0: the
+curves move by < 1e-5 relative (tests/test_fem_tensile.py). The first step is quasi-static and
+gives the initial velocity field.
+
 Temperature per quadrature point: ``isothermal``; ``adiabatic`` (rho cp dT = beta tau d eps_p,
 trapezoidal plastic work, the return evaluated at the step's start temperature — lagged by one
 step); ``prescribed`` (a measured history, uniform over the specimen).
@@ -22,6 +34,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from fem_tensile.discretization import Discretization
@@ -62,6 +75,7 @@ class SolverOptions:
     new_yield_min_step: float = 1e-4  # ... above which a step larger than this is halved
     max_heating_K: float = 1.0  # most heating of any point in one step
     hold_after_cut: int = 3  # converged steps at the cut size before growing again
+    inertia: bool = True  # backward-Euler inertia (module docstring); False: quasi-static
     rtol: float = 1e-6  # residual norm relative to the reaction-force norm
     atol_N: float = 1e-9
 
@@ -120,6 +134,14 @@ class LoadStepper:
     newton_iterations: int = 0
     factorizations: int = 0
 
+    def _lumped_mass(self) -> np.ndarray:
+        """Per-dof lumped mass [kg]: rho0 times each element's volume, an eighth per node."""
+        disc = self.disc
+        node_mass = np.bincount(disc.mesh.t.ravel(order="F"),
+                                weights=np.repeat(disc.w.sum(axis=1) / 8.0, 8),
+                                minlength=disc.mesh.p.shape[1]) * self.packed[layout.RHO]
+        return np.repeat(node_mass, 3)
+
     def _free(self) -> np.ndarray:
         mask = np.ones(self.disc.n_dofs, bool)
         mask[self.specimen.fixed_dofs] = False
@@ -144,6 +166,8 @@ class LoadStepper:
         self.steps = self.newton_iterations = self.factorizations = cuts = 0
         calm = 0  # steps to hold the step size after a cut: re-growing at once fails again
         lu = None  # the factorized tangent the last converged step ended with
+        mass = self._lumped_mass() if opt.inertia else None
+        self._dynamics = None  # (mass, u_n, v_n): set once the first step gave a velocity
         self._flowing = np.zeros((nel, nq), bool)  # points that flowed in the last step
         while delta < target * (1 - 1e-12):
             step = min(step, opt.max_step_strain * spec.gauge_length_m)
@@ -170,6 +194,8 @@ class LoadStepper:
                 calm = opt.hold_after_cut
                 continue
             u_new, new_state, force, iters, facts, lu = result
+            if mass is not None:
+                self._dynamics = (mass, u_new, (u_new - u) / (step / self.speed_m_per_s))
             self._flowing = new_state.eps_p > state.eps_p
             heating = float(np.max(new_state.T - state.T))
             self.steps += 1
@@ -229,7 +255,7 @@ class LoadStepper:
                     ev = self._evaluate(ev.u, state, dt, T_step, free, True)
                     if ev is None:
                         return None
-                lu = self._factorize(ev, free)
+                lu = self._factorize(ev, free, dt)
                 if lu is None:
                     return None
                 factorizations += 1
@@ -295,12 +321,18 @@ class LoadStepper:
         if not (min_J > 0.0) or not np.all(np.isfinite(r_e)):
             return None  # an inverted element or a blown-up state: cut the step
         R = disc.assemble_vector(r_e)
+        if self._dynamics is not None:
+            mass, u_n, v_n = self._dynamics
+            R += mass * ((u - u_n) / dt - v_n) / dt  # M a, backward Euler
         target = self.options.rtol * np.linalg.norm(R[spec.fixed_dofs]) + self.options.atol_N
         return _Evaluation(u, R, float(np.linalg.norm(R[free])), float(target),
                            K_e if with_tangent else None, cp, ee, ep, tau)
 
-    def _factorize(self, ev: _Evaluation, free: np.ndarray):
-        K = self.disc.assemble(ev.K_e)[free][:, free]
+    def _factorize(self, ev: _Evaluation, free: np.ndarray, dt: float):
+        K = self.disc.assemble(ev.K_e)
+        if self._dynamics is not None:
+            K = K + sp.diags(self._dynamics[0] / dt**2)
+        K = K[free][:, free]
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("error", spla.MatrixRankWarning)

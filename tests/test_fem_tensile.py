@@ -75,14 +75,14 @@ def dogbone_runs(table7):
     thread each: SuperLU is serial, so one process on two threads leaves a core idle most of
     the time. NUMBA_NUM_THREADS must be in the environment the children start with (read at
     import); without it the two children ran two threads each and gained only 9 %."""
-    # 500 mm/s runs to 1.5 only: beyond ~1.57 the adiabatic neck heats past theta_trans and
-    # softens faster than it hardens (thermal runaway, docs/fem_tensile.md); Newton stops there.
+    # 500 mm/s passes the snap-back of its thermally softening neck at ~1.56 by inertia
+    # (quasi-static, Newton stops there; docs/fem_tensile.md).
     # Mesh convergence is checked at 100 mm/min: above the rate kink at eps0 (10 mm/min sits
     # on it), the fine mesh's yield corner costs half the solver work (docs/STATUS.md, issue
     # 3); docs/fem_tensile.md has the 10 mm/min table from bench/tensile_convergence.py.
     runs = (("fine_100", 100.0, "fine", 1.5),  # compared at 1.5; the longest runs first
             ("default_10", 10.0, "default", 2.0),
-            ("default_500s", 500 * 60.0, "default", 1.5),
+            ("default_500s", 500 * 60.0, "default", 2.0),
             ("default_100", 100.0, "default", 1.5))
     with (mock.patch.dict(os.environ, {"NUMBA_NUM_THREADS": "1"}),
           ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool):
@@ -94,7 +94,7 @@ def dogbone_runs(table7):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("key", "strain"), [("default_10", 2.0), ("default_500s", 1.5)])
+@pytest.mark.parametrize(("key", "strain"), [("default_10", 2.0), ("default_500s", 2.0)])
 def test_dogbone_reaches_its_strain(dogbone_runs, key, strain) -> None:
     r = dogbone_runs[key]
     assert r.completed, r.message
@@ -136,10 +136,25 @@ def _adiabatic_estimate_K(mat, T0, eps_p, rate):
 @pytest.mark.slow
 def test_gauge_temperature_at_500_mm_per_s_matches_adiabatic_estimate(dogbone_runs,
                                                                       table7) -> None:
+    # at 150 %, before the neck's thermal collapse at ~156 % (docs/fem_tensile.md)
     r = dogbone_runs["default_500s"]
-    eps_p = r.plastic_strain_gauge[-1]
+    eps_p = np.interp(1.5, r.strain_eng, r.plastic_strain_gauge)
     estimate = _adiabatic_estimate_K(table7, 296.15, eps_p, 500 / 22)
-    rise_fe = r.temperature_K[-1] - 296.15
-    assert rise_fe == pytest.approx(estimate - 296.15, rel=0.10)
+    T_fe = np.interp(1.5, r.strain_eng, r.temperature_K)
+    assert T_fe - 296.15 == pytest.approx(estimate - 296.15, rel=0.10)
     # the paper measured 32 °C at this rate (§3.2), with heat loss to the air: same order
-    assert 28.0 < r.temperature_K[-1] - KELVIN < 60.0
+    assert 28.0 < T_fe - KELVIN < 60.0
+
+
+@pytest.mark.slow
+def test_inertia_leaves_the_steady_curve_unchanged(table7) -> None:
+    # At 500 mm/s, the fastest test, before the neck's snap-back: the inertia force M a is
+    # ~0 where the motion is steady (measured 3e-6 relative on the default mesh to 140 %).
+    runs = [run_tensile(table7, TensileCondition(23.0, 500 * 60.0, 1.0, "adiabatic"),
+                        TensileOptions(mesh="coarse", solver=SolverOptions(inertia=inertia)))
+            for inertia in (True, False)]
+    assert all(r.completed for r in runs)
+    dynamic, static = runs
+    strain = static.strain_eng[1:]
+    np.testing.assert_allclose(np.interp(strain, dynamic.strain_eng, dynamic.stress_eng_Pa),
+                               static.stress_eng_Pa[1:], rtol=2e-5)
