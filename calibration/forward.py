@@ -141,8 +141,17 @@ def _import(path: str) -> Any:
     return target
 
 
-def evaluate(function: str, kwargs: dict[str, Any]) -> tuple[Any, float]:
-    """Run one task where it lands (worker or here): (encoded result, wall time [s])."""
+def evaluate(function: str, kwargs: dict[str, Any], threads: int | None = None
+             ) -> tuple[Any, float]:
+    """Run one task where it lands (worker or here): (encoded result, wall time [s]).
+
+    threads: Numba threads for this task's parallel loops (at most the worker's pool); None
+    leaves the process's setting alone.
+    """
+    if threads is not None:
+        import numba  # noqa: PLC0415
+
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
     start = time.perf_counter()
     result = _import(function)(**kwargs)
     return encode(result), time.perf_counter() - start
@@ -161,11 +170,14 @@ class ForwardRunner:
     """Evaluate ForwardTasks through the cache, on Dask or in this process.
 
     scheduler None and n_workers None or > 0: a ``distributed.LocalCluster`` of n_workers
-    processes (default one per core) with one thread each (and one Numba thread, unless
-    NUMBA_NUM_THREADS says otherwise). scheduler an address: a Client on
-    that existing cluster (n_workers ignored). n_workers 0: no Dask, tasks run here one after
-    another (debugging, tiny jobs). log_path: one JSON line per completed evaluation (key,
-    task, wall time of the computation, cached or not). Use as a context manager.
+    processes (default one per core) with one Dask thread each; the cores are shared out
+    among the tasks of a map that run at once: one Numba thread per task when there are at
+    least as many tasks as workers, more when there are fewer (a map of one FE run gets all
+    the cores). NUMBA_NUM_THREADS, when set, caps the threads of a task. scheduler an
+    address: a Client on that existing cluster (n_workers ignored). n_workers 0: no Dask,
+    tasks run here one after another (debugging, tiny jobs). log_path: one JSON line per
+    completed evaluation (key, task, wall time of the computation, cached or not). Use as a
+    context manager.
     """
 
     def __init__(self, cache_dir: str | Path, scheduler: str | None = None,
@@ -178,6 +190,7 @@ class ForwardRunner:
         self.log_path = None if log_path is None else Path(log_path)
         self.computed = self.cached = 0  # counts of the last map()
         self._client = self._cluster = None
+        self._pool_threads = 0  # Numba threads of each worker we started (0: not ours)
 
     def __enter__(self) -> ForwardRunner:
         self.cache_dir.mkdir(parents=True, exist_ok=True)
@@ -188,15 +201,15 @@ class ForwardRunner:
         if self.scheduler is None:
             import dask  # noqa: PLC0415
 
-            # One Numba thread per worker process: the processes use the cores (the FE runs
-            # of a map are independent), threads inside each would only contend. Set before
-            # the worker's interpreter starts (Dask's pre-spawn environment): passed as the
-            # nanny's env= it came too late, each worker ran two threads, and two workers
-            # took 24 s per coarse 40 °C FE run against 15.6 s (session 5).
-            threads = os.environ.get("NUMBA_NUM_THREADS", "1")
+            # Each worker's Numba pool may use every core; _run gives each task its share
+            # (numba.set_num_threads): one thread each when the workers are all busy, since
+            # threads inside busy processes only contend; all of them for a lone task.
+            # Set before the worker's interpreter starts (Dask's pre-spawn environment):
+            # passed as the nanny's env= it came too late for Numba (session 5).
+            self._pool_threads = int(os.environ.get("NUMBA_NUM_THREADS", _cores()))
             key = "distributed.nanny.pre-spawn-environ"
-            spawn_env = {**dask.config.get(key, {}), "NUMBA_NUM_THREADS": threads,
-                         "OMP_NUM_THREADS": threads}
+            spawn_env = {**dask.config.get(key, {}),
+                         "NUMBA_NUM_THREADS": str(self._pool_threads), "OMP_NUM_THREADS": "1"}
             with dask.config.set({key: spawn_env}):
                 self._cluster = LocalCluster(
                     n_workers=self.n_workers or _cores(), processes=True,
@@ -265,7 +278,11 @@ class ForwardRunner:
             return
         from distributed import as_completed
 
-        futures = {self._client.submit(evaluate, task.function, task.kwargs,
+        threads = None  # on a cluster we did not start, its workers' settings hold
+        if self._cluster is not None:
+            busy = max(1, min(len(todo), len(self._cluster.workers)))
+            threads = max(1, self._pool_threads // busy)
+        futures = {self._client.submit(evaluate, task.function, task.kwargs, threads,
                                        key=f"forward-{key}"): key for key, task in todo.items()}
         for future in as_completed(futures):
             key = futures.pop(future)

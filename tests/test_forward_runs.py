@@ -171,22 +171,41 @@ def test_dataclass_results_with_arrays_round_trip_through_the_cache():
     assert forward.decode(forward.encode(nested))["tags"] == ["a", 1]
 
 
-def _numba_threads() -> list:
-    """Numba's thread count in the worker, and NUMBA_NUM_THREADS as the process started
-    (/proc/self/environ: the environment at exec, before any import could read it)."""
+def _numba_threads(tag: int = 0) -> list:
+    """Threads that ran a parallel loop in the worker, Numba's thread setting, and
+    NUMBA_NUM_THREADS as the process started (/proc/self/environ: the environment at exec,
+    before any import could read it)."""
     import numba  # noqa: PLC0415
+
+    @numba.njit(parallel=True)
+    def thread_ids(n):
+        out = np.empty(n, np.int64)
+        for i in numba.prange(n):
+            acc = 0.0
+            for k in range(20000):  # long enough that every thread of the pool gets work
+                acc += np.sin(k * 1e-3 + i)
+            out[i] = numba.get_thread_id() + 0 * int(acc)
+        return out
 
     at_start = dict(item.split("=", 1) for item in
                     Path("/proc/self/environ").read_text().split("\0") if "=" in item)
-    return [numba.config.NUMBA_NUM_THREADS, at_start.get("NUMBA_NUM_THREADS")]
+    return [len(np.unique(thread_ids(4000))), numba.get_num_threads(),
+            at_start.get("NUMBA_NUM_THREADS")]
 
 
 @pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="needs Linux /proc")
-def test_local_cluster_workers_use_one_numba_thread_each(tmp_path, monkeypatch):
-    # processes share the cores; Numba threads inside each worker would only contend. The
-    # variable must be there when the worker starts: set later (the nanny's env=), the worker
-    # reported one thread but ran two (two workers took 24 s a run against 15.6 s)
+@pytest.mark.skipif(forward._cores() < 2, reason="needs two cores")
+def test_local_cluster_shares_the_cores_among_the_tasks_running_at_once(tmp_path, monkeypatch):
+    # Busy workers run one Numba thread each (threads inside busy processes only contend:
+    # session 5 measured 24 s per coarse FE run on each of two workers running two threads,
+    # 15.6 s on one); a lone task gets all the cores (the one-curve steps of stage 2). The
+    # pool must be sized when the worker starts: set later (the nanny's env=), Numba ignored
+    # it.
     monkeypatch.delenv("NUMBA_NUM_THREADS", raising=False)
-    task = ForwardTask("test_forward_runs:_numba_threads", {}, "threads-2")
-    with ForwardRunner(tmp_path / "cache", n_workers=1, progress=False) as runner:
-        assert runner.map([task]) == [[1, "1"]]
+    cores = forward._cores()
+    tasks = [ForwardTask("test_forward_runs:_numba_threads", {"tag": k}, "threads-3")
+             for k in range(2)]
+    with ForwardRunner(tmp_path / "cache", n_workers=2, progress=False) as runner:
+        assert runner.map(tasks) == [[1, 1, str(cores)]] * 2
+        assert runner.map([ForwardTask("test_forward_runs:_numba_threads", {"tag": 2},
+                                       "threads-3")]) == [[cores, cores, str(cores)]]
