@@ -171,9 +171,9 @@ class ForwardRunner:
 
     scheduler None and n_workers None or > 0: a ``distributed.LocalCluster`` of n_workers
     processes (default one per core) with one Dask thread each; the cores are shared out
-    among the tasks of a map that run at once: one Numba thread per task when there are at
-    least as many tasks as workers, more when there are fewer (a map of one FE run gets all
-    the cores). NUMBA_NUM_THREADS, when set, caps the threads of a task. scheduler an
+    among the tasks of a map that run at once, cores // min(tasks, workers) Numba threads
+    each: one per task when every worker of the default cluster is busy, all the cores for a
+    lone FE run. NUMBA_NUM_THREADS, when set, replaces the core count. scheduler an
     address: a Client on that existing cluster (n_workers ignored). n_workers 0: no Dask,
     tasks run here one after another (debugging, tiny jobs). log_path: one JSON line per
     completed evaluation (key, task, wall time of the computation, cached or not). Use as a

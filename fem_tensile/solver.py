@@ -19,8 +19,9 @@ and no step cutting finds one; the real specimen passes it dynamically. M / dt^2
 step is cut, so a cut step always converges in the end. Backward Euler damps the elastic
 ringing that the snap starts (periods of 0.1-1 ms against load steps of ms to s), and where the
 motion is steady, as in the whole test at 10-500 mm/min, the inertia force is M a ~ 0: the
-curves move by < 1e-5 relative (tests/test_fem_tensile.py). The first step is quasi-static and
-gives the initial velocity field.
+500 mm/s curve moves by 3e-6 relative up to 140 % (default mesh; tested to 2e-5 on the coarse
+one, tests/test_fem_tensile.py). The first step is quasi-static and gives the initial
+velocity field.
 
 Temperature per quadrature point: ``isothermal``; ``adiabatic`` (rho cp dT = beta tau d eps_p,
 trapezoidal plastic work, the return evaluated at the step's start temperature — lagged by one
@@ -34,7 +35,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from fem_tensile.discretization import Discretization
@@ -168,6 +168,10 @@ class LoadStepper:
         lu = None  # the factorized tangent the last converged step ended with
         mass = self._lumped_mass() if opt.inertia else None
         self._dynamics = None  # (mass, u_n, v_n): set once the first step gave a velocity
+        # slots of the diagonal in the tangent's CSR data: M / dt^2 is added there in place
+        # (a sparse sum K + diags(...) cost 48 ms a factorization, +26 % on a coarse run)
+        rows = np.repeat(np.arange(disc.n_dofs), np.diff(disc.indptr))
+        self._diagonal = np.flatnonzero(disc.indices == rows)
         self._flowing = np.zeros((nel, nq), bool)  # points that flowed in the last step
         while delta < target * (1 - 1e-12):
             step = min(step, opt.max_step_strain * spec.gauge_length_m)
@@ -331,7 +335,7 @@ class LoadStepper:
     def _factorize(self, ev: _Evaluation, free: np.ndarray, dt: float):
         K = self.disc.assemble(ev.K_e)
         if self._dynamics is not None:
-            K = K + sp.diags(self._dynamics[0] / dt**2)
+            K.data[self._diagonal] += self._dynamics[0] / dt**2
         K = K[free][:, free]
         try:
             with warnings.catch_warnings():

@@ -196,7 +196,7 @@ def _numba_threads(tag: int = 0) -> list:
 @pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="needs Linux /proc")
 @pytest.mark.skipif(forward._cores() < 2, reason="needs two cores")
 def test_local_cluster_shares_the_cores_among_the_tasks_running_at_once(tmp_path, monkeypatch):
-    # Busy workers run one Numba thread each (threads inside busy processes only contend:
+    # Busy workers share the cores (on 2 cores one Numba thread each; more would contend:
     # session 5 measured 24 s per coarse FE run on each of two workers running two threads,
     # 15.6 s on one); a lone task gets all the cores (the one-curve steps of stage 2). The
     # pool must be sized when the worker starts: set later (the nanny's env=), Numba ignored
@@ -206,6 +206,7 @@ def test_local_cluster_shares_the_cores_among_the_tasks_running_at_once(tmp_path
     tasks = [ForwardTask("test_forward_runs:_numba_threads", {"tag": k}, "threads-3")
              for k in range(2)]
     with ForwardRunner(tmp_path / "cache", n_workers=2, progress=False) as runner:
-        assert runner.map(tasks) == [[1, 1, str(cores)]] * 2
+        share = cores // 2  # two tasks on two workers (one each on the 2-core CI machine)
+        assert runner.map(tasks) == [[share, share, str(cores)]] * 2
         assert runner.map([ForwardTask("test_forward_runs:_numba_threads", {"tag": 2},
                                        "threads-3")]) == [[cores, cores, str(cores)]]
