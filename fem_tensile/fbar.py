@@ -64,8 +64,14 @@ def _accumulate_dilatation(dJbar, d2Jbar, g, wJ, with_tangent):
 
 
 @njit(cache=True)
-def _add_tangent(Ke, A, F, dN, g, d2Jbar, dlnJbar, vol_J, aA, PdN, PF, alpha, wq):
-    """Ke += wq [dFbar_A : A : dFbar_B + P : d2Fbar/du_A du_B] (scalar loops: no temporaries)."""
+def _add_tangent(Ke, A, F, dN, g, aA, PdN, PF, alpha, wq):
+    """Ke += wq [dFbar_A : A : dFbar_B + P : d2Fbar/du_A du_B] of one point, less the
+    d2 ln J_bar part that is the same at every point (element_system adds it once).
+
+    Expanded, the point's part is  aA_A U_B + V_A aA_B + wq alpha^2 (A : dN_b) . dN_a
+    + wq alpha PF / 3 g_b,i g_a,j  with U_B = wq (alpha^2 F : Y_B + alpha (PF aA_B + PdN_B))
+    and V_A = wq alpha PdN_A: rank-one terms and one contraction per entry.
+    """
     # AF = A : F;  Y_B = dP/dF : dFbar_B / alpha = a_B AF + A[:, :, j, :] dN_b
     AF = np.zeros((3, 3))
     for i in range(3):
@@ -75,8 +81,10 @@ def _add_tangent(Ke, A, F, dN, g, d2Jbar, dlnJbar, vol_J, aA, PdN, PF, alpha, wq
                 for m in range(3):
                     acc += A[i, j, k, m] * F[k, m]
             AF[i, j] = acc
-    Y = np.empty((NDOF, 3, 3))
-    FY = np.empty(NDOF)
+    a2w = alpha * alpha * wq
+    Y = np.empty((NDOF, 3, 3))  # times wq alpha^2
+    U = np.empty(NDOF)
+    V = np.empty(NDOF)
     for b in range(NODES):
         for j in range(3):
             B_ = 3 * b + j
@@ -86,22 +94,20 @@ def _add_tangent(Ke, A, F, dN, g, d2Jbar, dlnJbar, vol_J, aA, PdN, PF, alpha, wq
                     acc = aA[B_] * AF[i, k]
                     for m in range(3):
                         acc += A[i, k, j, m] * dN[b, m]
-                    Y[B_, i, k] = acc
+                    Y[B_, i, k] = a2w * acc
                     fy += F[i, k] * acc
-            FY[B_] = fy
-    a2 = alpha * alpha
+            U[B_] = a2w * fy + wq * alpha * (PF * aA[B_] + PdN[B_])
+            V[B_] = wq * alpha * PdN[B_]
+    c_g = wq * alpha * PF / 3.0
     for a in range(NODES):
         for i in range(3):
             A_ = 3 * a + i
-            for B_ in range(NDOF):
-                b, j = B_ // 3, B_ % 3
-                yd = Y[B_, i, 0] * dN[a, 0] + Y[B_, i, 1] * dN[a, 1] + Y[B_, i, 2] * dN[a, 2]
-                mat = a2 * (aA[A_] * FY[B_] + yd)
-                d2ln_bar = d2Jbar[A_, B_] / vol_J - dlnJbar[A_] * dlnJbar[B_]
-                a_AB = (d2ln_bar + g[b, i] * g[a, j]) / 3.0
-                geo = alpha * ((a_AB + aA[A_] * aA[B_]) * PF + aA[A_] * PdN[B_]
-                               + aA[B_] * PdN[A_])
-                Ke[A_, B_] += wq * (mat + geo)
+            for b in range(NODES):
+                for j in range(3):
+                    B_ = 3 * b + j
+                    Ke[A_, B_] += (aA[A_] * U[B_] + V[A_] * aA[B_]
+                                   + Y[B_, i, 0] * dN[a, 0] + Y[B_, i, 1] * dN[a, 1]
+                                   + Y[B_, i, 2] * dN[a, 2] + c_g * g[b, i] * g[a, j])
 
 
 @njit(cache=True, parallel=True)
@@ -145,25 +151,34 @@ def element_system(p, dN, w, u_e, cp_inv, eps_e, eps_p, dt, T, with_tangent):
         # J_bar = vol_J / V0; d ln J_bar = dJbar / vol_J; d2 ln J_bar = d2Jbar/vol_J - d d
         dlnJbar = dJbar / vol_J
         vol0 = w[e].sum()
+        geo_lnJ = 0.0  # sum over the points of wq alpha PF / 3
+        aA = np.empty(NDOF)
+        PdN = np.empty(NDOF)  # P : (e_i (x) dN_a) = (P dN_a)_i
         for q in range(nq):
             F, g = Fs[q], gs[q]
             alpha = (vol_J / vol0 / Js[q]) ** (1.0 / 3.0)
             P, A, cp_new[e, q], ee_new[e, q], ep_new[e, q], tau_out[e, q] = point_update(
                 p, alpha * F, cp_inv[e, q], eps_e[e, q], eps_p[e, q], dt, T[e, q],
                 with_tangent)
-            aA = np.empty(NDOF)
-            PdN = np.empty(NDOF)  # P : (e_i (x) dN_a) = (P dN_a)_i
             for a in range(NODES):
                 for i in range(3):
                     aA[3 * a + i] = (dlnJbar[3 * a + i] - g[a, i]) / 3.0
                     PdN[3 * a + i] = (P[i, 0] * dN[e, q, a, 0] + P[i, 1] * dN[e, q, a, 1]
                                       + P[i, 2] * dN[e, q, a, 2])
-            PF = np.sum(P * F)
+            PF = 0.0
+            for i in range(3):
+                for j in range(3):
+                    PF += P[i, j] * F[i, j]
             wq = w[e, q]
             for A_ in range(NDOF):
                 r[e, A_] += wq * alpha * (aA[A_] * PF + PdN[A_])
             if not with_tangent:
                 continue
-            _add_tangent(K[e], A, F, dN[e, q], g, d2Jbar, dlnJbar, vol_J, aA, PdN, PF,
-                         alpha, wq)
+            _add_tangent(K[e], A, F, dN[e, q], g, aA, PdN, PF, alpha, wq)
+            geo_lnJ += wq * alpha * PF / 3.0
+        if with_tangent:  # P : d2Fbar through d2 ln J_bar = d2Jbar / vol_J - dlnJbar dlnJbar
+            for A_ in range(NDOF):
+                for B_ in range(NDOF):
+                    K[e, A_, B_] += geo_lnJ * (d2Jbar[A_, B_] / vol_J
+                                               - dlnJbar[A_] * dlnJbar[B_])
     return r, K, cp_new, ee_new, ep_new, tau_out, min_J.min()

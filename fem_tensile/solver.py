@@ -168,10 +168,6 @@ class LoadStepper:
         lu = None  # the factorized tangent the last converged step ended with
         mass = self._lumped_mass() if opt.inertia else None
         self._dynamics = None  # (mass, u_n, v_n): set once the first step gave a velocity
-        # slots of the diagonal in the tangent's CSR data: M / dt^2 is added there in place
-        # (a sparse sum K + diags(...) cost 48 ms a factorization, +26 % on a coarse run)
-        rows = np.repeat(np.arange(disc.n_dofs), np.diff(disc.indptr))
-        self._diagonal = np.flatnonzero(disc.indices == rows)
         self._flowing = np.zeros((nel, nq), bool)  # points that flowed in the last step
         while delta < target * (1 - 1e-12):
             step = min(step, opt.max_step_strain * spec.gauge_length_m)
@@ -335,7 +331,7 @@ class LoadStepper:
     def _factorize(self, ev: _Evaluation, free: np.ndarray, dt: float):
         K = self.disc.assemble(ev.K_e)
         if self._dynamics is not None:
-            K.data[self._diagonal] += self._dynamics[0] / dt**2
+            K.data[self.disc.diagonal] += self._dynamics[0] / dt**2
         K = K[free][:, free]
         try:
             with warnings.catch_warnings():

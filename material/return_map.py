@@ -26,9 +26,11 @@ _MAX_IT = 200  # bisection fallback needs at most ~60 halvings to reach _TOL
 
 
 @njit(cache=True)
-def plastic_increment(p, q_trial, G, eps_p, dt, T):
+def plastic_increment(p, q_trial, G, eps_p, dt, T, dg_guess):
     """Solve q_trial - 3 G dg = sigma_y(eps_p + dg, dg / dt, T) for the multiplier dg >= 0.
 
+    dg_guess: a first estimate (the equivalent deviatoric strain increment: in steady flow
+    nearly all of it is plastic); <= 0 for none. It changes the iterations, not the answer.
     Returns (dg, sigma_y, H) where H = d sigma_y / d dg at the solution (hardening slope plus
     rate slope / dt). dg = 0 when the trial state is inside the yield surface.
     """
@@ -37,6 +39,8 @@ def plastic_increment(p, q_trial, G, eps_p, dt, T):
         return 0.0, sy0, dsde
     lo, hi = 0.0, q_trial / (3.0 * G)
     x = (q_trial - sy0) / (3.0 * G + dsde) if np.isfinite(dsde) else 0.5 * hi
+    if dg_guess > 0.0:  # the rate-free estimate above overshoots by the whole rate term
+        x = min(x, dg_guess)
     x = min(max(x, 1e-3 * hi), 0.999 * hi)
     sy, H = sy0, dsde
     for _ in range(_MAX_IT):
@@ -49,7 +53,12 @@ def plastic_increment(p, q_trial, G, eps_p, dt, T):
             lo = x
         else:
             hi = x
-        x_new = x + f / (3.0 * G + H)
+        if dsdr / dt > 3.0 * G + dsde:
+            # the rate term dominates: f is nearly linear in ln dg (C ln rate), so Newton in
+            # ln dg (2-4 iterations where Newton in dg fell back to bisection 6-15 times)
+            x_new = x * np.exp(min(f / (x * (3.0 * G + H)), 30.0))
+        else:
+            x_new = x + f / (3.0 * G + H)
         if not (lo < x_new < hi):
             x_new = 0.5 * (lo + hi)
         x = x_new
@@ -79,44 +88,55 @@ def update(p, eps_e, eps_p, deps, dt, T):
     strain, new plastic strain and the consistent tangent d tau / d eps_e_trial, (3, 3, 3, 3)
     with minor symmetries.
     """
+    # Scalar loops and four arrays (three returned): every FE quadrature point and every
+    # step of a fitted curve comes here, and small temporaries cost more than the arithmetic.
     rate = equivalent_rate(deps, dt)
     K, G, dlnE = moduli(p, T, rate)
-    trial = eps_e + deps
-    vol = trial[0, 0] + trial[1, 1] + trial[2, 2]
-    e_tr = trial.copy()
+    vol = 0.0
     for i in range(3):
-        e_tr[i, i] -= vol / 3.0
-    eq_tr = np.sqrt(2.0 / 3.0 * np.sum(e_tr * e_tr))
-    dg, sy, H = plastic_increment(p, 3.0 * G * eq_tr, G, eps_p, dt, T)
+        vol += eps_e[i, i] + deps[i, i]
+    e_tr = np.empty((3, 3))  # deviatoric trial strain
+    acc = 0.0
+    for i in range(3):
+        for j in range(3):
+            e_tr[i, j] = eps_e[i, j] + deps[i, j] - (vol / 3.0 if i == j else 0.0)
+            acc += e_tr[i, j] * e_tr[i, j]
+    eq_tr = np.sqrt(2.0 / 3.0 * acc)
+    dg, sy, H = plastic_increment(p, 3.0 * G * eq_tr, G, eps_p, dt, T, rate * dt)
     scale = 1.0 - dg / eq_tr if dg > 0.0 else 1.0
 
-    eps_e_new = scale * e_tr
-    tau = 2.0 * G * eps_e_new
+    eps_e_new = np.empty((3, 3))
+    tau = np.empty((3, 3))
     for i in range(3):
-        eps_e_new[i, i] += vol / 3.0
-        tau[i, i] += K * vol
+        for j in range(3):
+            dev = scale * e_tr[i, j]
+            eps_e_new[i, j] = dev + (vol / 3.0 if i == j else 0.0)
+            tau[i, j] = 2.0 * G * dev + (K * vol if i == j else 0.0)
 
-    # w = d ln E / d eps: the rate-dependent modulus makes K and G depend on deps itself.
-    w = np.zeros((3, 3))
+    # w = d ln E / d eps = w_scale dev(deps): the rate-dependent modulus makes K and G depend
+    # on deps itself; n_w = tau - n_coef n_hat is what w multiplies.
+    w_scale = 0.0
     if dlnE != 0.0 and rate > 0.0:
-        w = dlnE * (2.0 / 3.0) * (deps - np.trace(deps) / 3.0 * np.eye(3)) / (rate * dt * dt)
-    n_hat = e_tr / eq_tr if eq_tr > 0.0 else np.zeros((3, 3))
-    c_nn = 0.0
-    n_w = tau.copy()
+        w_scale = dlnE * (2.0 / 3.0) / (rate * dt * dt)
+    tr3 = (deps[0, 0] + deps[1, 1] + deps[2, 2]) / 3.0
+    inv_eq = 1.0 / eq_tr if eq_tr > 0.0 else 0.0
+    c_nn, n_coef = 0.0, 0.0
     if dg > 0.0:
         c_nn = 4.0 * G * dg / (3.0 * eq_tr) - 4.0 * G * G / (3.0 * G + H)
-        n_w = tau - 6.0 * G * G * (eq_tr - dg) / (3.0 * G + H) * n_hat
+        n_coef = 6.0 * G * G * (eq_tr - dg) / (3.0 * G + H)
     D = np.empty((3, 3, 3, 3))
     g2 = 2.0 * G * scale
     for i in range(3):
         for j in range(3):
+            n_ij = e_tr[i, j] * inv_eq
+            nw_ij = (tau[i, j] - n_coef * n_ij) * w_scale
             for k in range(3):
                 for m in range(3):
                     sym = 0.5 * ((i == k) * (j == m) + (i == m) * (j == k))
                     dev = sym - (i == j) * (k == m) / 3.0
                     D[i, j, k, m] = (
-                        K * (i == j) * (k == m) + g2 * dev + c_nn * n_hat[i, j] * n_hat[k, m]
-                        + n_w[i, j] * w[k, m]
+                        K * (i == j) * (k == m) + g2 * dev + c_nn * n_ij * e_tr[k, m] * inv_eq
+                        + nw_ij * (deps[k, m] - (tr3 if k == m else 0.0))
                     )
     return tau, eps_e_new, eps_p + dg, D
 
@@ -135,13 +155,14 @@ def update_batch(p, eps_e, eps_p, deps, dt, T):
 
 
 @njit(cache=True)
-def deviatoric_return(p, s_trial, eps_p, dt, T, G):
-    """Radial return of a trial deviatoric stress s_trial (3, 3) [Pa] with shear modulus G.
+def deviatoric_return(p, s_trial, eps_p, dt, T, G, dg_guess):
+    """Radial return of a trial deviatoric stress s_trial (3, 3) [Pa] with shear modulus G;
+    dg_guess as in :func:`plastic_increment` (dt times the equivalent deviatoric rate).
 
     Returns (s, eps_p_new, dg). Used by SPH after its Jaumann update s_trial = s + dt * ds/dt.
     """
     q_tr = np.sqrt(1.5 * np.sum(s_trial * s_trial))
-    dg, sy, _ = plastic_increment(p, q_tr, G, eps_p, dt, T)
+    dg, sy, _ = plastic_increment(p, q_tr, G, eps_p, dt, T, dg_guess)
     if dg == 0.0:
         return s_trial.copy(), eps_p, 0.0
     return s_trial * (sy / q_tr), eps_p + dg, dg

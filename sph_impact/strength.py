@@ -37,10 +37,11 @@ def _update_one(p, rho0, s0, eps_p0, e0, e_th0, p0, T0, L, G, heat, work_as, dt,
     trD = (D[0, 0] + D[1, 1] + D[2, 2]) / 3.0
     for k in range(3):
         D[k, k] -= trD
-    _, Gm, _ = moduli(p, T0, equivalent_rate(D * dt, dt))
+    rate = equivalent_rate(D * dt, dt)
+    _, Gm, _ = moduli(p, T0, rate)
     Ws = linalg3.mul(W, s0)
     s_trial = s0 + dt * (2.0 * Gm * D + Ws + Ws.T)  # s W = -(W s)^T for symmetric s
-    s1, eps_p1, dg = deviatoric_return(p, s_trial, eps_p0, dt, T0, Gm)
+    s1, eps_p1, dg = deviatoric_return(p, s_trial, eps_p0, dt, T0, Gm, rate * dt)
     dwp = np.sqrt(1.5 * np.sum(s1 * s1)) * dg / rho_m  # plastic work per mass
 
     sg = 0.5 * np.sum((s0 + s1) * G)

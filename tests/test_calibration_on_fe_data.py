@@ -66,15 +66,17 @@ def test_stage2_from_table3_recovers_table7_on_fe_data(tmp_path) -> None:
 @pytest.mark.slow
 def test_joint_fit_from_table3_recovers_table7_on_fe_data(tmp_path) -> None:
     """The joint mode (all six values on all curves at once, as `calibrate --stage joint
-    --max-strain 0.8` does) on five curves: 23 °C at 60 and 500 mm/min and 500 mm/s, 40 and
-    60 °C at 10 mm/min, every one cut at strain 0.8 (past it the 40 °C neck collapses
-    thermally, stage2.THERMAL_STEP_MAX_STRAIN). Measured (sessions 4 and 5): A -0.60 %,
-    B -1.66 %, n -1.61 %, C +0.19 %, m -1.57 %, theta_trans +0.32 K, 40 FE runs, 280 s. No
-    standard-error check here: the coarse mesh's bias against the default-mesh data is not
-    in them (A, m and theta_trans came out 3.5-3.9 SE off); tests/test_fe_fit.py checks the
-    standard errors where model and data share the mesh."""
-    curves = _reference(((23, 60.0), (23, 500.0), (23, 30000.0), (40, 10.0), (60, 10.0)))
-    assert len(curves) == 5
+    --max-strain 0.8` does) on four curves: 23 °C at 60 mm/min and 500 mm/s, 40 and 60 °C at
+    10 mm/min, every one cut at strain 0.8 (past it the 40 °C neck collapses thermally,
+    stage2.THERMAL_STEP_MAX_STRAIN). Four, not five: each iteration's FE runs then fill two
+    rounds of the two workers, not three (session 7: A -0.61 %, B -1.55 %, n -1.56 %,
+    C +0.13 %, m -1.77 %, theta_trans +0.34 K, 7 iterations, 167 s; with 500 mm/min as a
+    fifth, sessions 4-5: A -0.60 %, B -1.66 %, n -1.61 %, C +0.19 %, m -1.57 %, +0.32 K,
+    280 s). No standard-error check here: the coarse mesh's bias against the default-mesh
+    data is not in them (A, m and theta_trans came out 3.5-3.9 SE off); tests/test_fe_fit.py
+    checks the standard errors where model and data share the mesh."""
+    curves = _reference(((23, 60.0), (23, 30000.0), (40, 10.0), (60, 10.0)))
+    assert len(curves) == 4
     cut = [up_to_strain(c, THERMAL_STEP_MAX_STRAIN) for c in curves]
     with ForwardRunner(tmp_path / "cache", n_workers=2, progress=False) as runner:
         fit = fit_fe(cut, params.load("table3"), runner, CI_OPTIONS)

@@ -12,7 +12,13 @@ from material.elasticity import moduli, youngs_modulus
 from material.johnson_cook import flow_stress
 from material.params import Material
 from material.point import strain_path, uniaxial_curve
-from material.return_map import deviatoric_return, update, update_batch
+from material.return_map import (
+    deviatoric_return,
+    equivalent_rate,
+    plastic_increment,
+    update,
+    update_batch,
+)
 
 MPA = 1e6
 
@@ -73,6 +79,27 @@ def test_plastic_state_lies_on_the_yield_surface(table7: Material) -> None:
     assert q == pytest.approx(sigma_y, rel=1e-12)
 
 
+@pytest.mark.parametrize(("rate", "T"), [(0.001, 296.15), (0.5, 296.15), (30.0, 330.0),
+                                         (1e5, 296.15)])
+def test_plastic_increment_is_independent_of_its_first_guess(table7: Material, rate,
+                                                             T) -> None:
+    # below eps0, across the rate term (where the Newton in ln dg works), in the transition
+    # range, and at impact rates: any guess, too small, too large or none, gives one answer
+    p = table7.packed()
+    _, G, _ = moduli(p, T, rate)
+    dt = 1e-3 / rate
+    sy0 = flow_stress(p, 0.3, rate, T)[0]
+    q_trial = sy0 + 3 * G * 0.5e-3  # half of the step's 1e-3 goes into plastic flow
+    ref = plastic_increment(p, q_trial, G, 0.3, dt, T, 0.0)
+    assert 0 < ref[0] < 1e-3
+    f = q_trial - 3 * G * ref[0] - flow_stress(p, 0.3 + ref[0], ref[0] / dt, T)[0]
+    assert abs(f) <= 1e-12 * q_trial
+    for guess in (1e-12, 1e-6, ref[0], 1e-3, 1.0, np.inf):
+        dg, sy, H = plastic_increment(p, q_trial, G, 0.3, dt, T, guess)
+        assert dg == pytest.approx(ref[0], rel=1e-11), guess
+        assert sy == pytest.approx(ref[1], rel=1e-12) and H == pytest.approx(ref[2], rel=1e-8)
+
+
 def test_deviatoric_return_shares_the_hencky_return(table7: Material) -> None:
     # SPH's deviatoric update and the FE/point update must give the same deviator for the
     # same trial state: one law, two callers.
@@ -81,7 +108,8 @@ def test_deviatoric_return_shares_the_hencky_return(table7: Material) -> None:
     _, G, _ = moduli(p, T, 0.0)
     trial = eps_e + deps
     s_trial = 2 * G * (trial - np.trace(trial) / 3 * np.eye(3))
-    s, eps_p_sph, _ = deviatoric_return(p, s_trial, eps_p, dt, T, G)
+    s, eps_p_sph, _ = deviatoric_return(p, s_trial, eps_p, dt, T, G,
+                                        equivalent_rate(deps, dt) * dt)
     np.testing.assert_allclose(s, tau - np.trace(tau) / 3 * np.eye(3), rtol=1e-12, atol=1e-3)
     assert eps_p_sph == pytest.approx(eps_p_new, rel=1e-12)
 
