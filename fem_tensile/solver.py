@@ -6,8 +6,11 @@ extrapolating the last converged increment (a travelling neck moves smoothly), t
 quasi-Newton (see :meth:`LoadStepper._newton`). A step that does not converge within
 ``max_newton`` factorizations or ``max_iterations`` iterations, stalls, diverges, or inverts an
 element is halved; so is a step whose predictor yields more than ``max_new_yield`` of the points
-at once (the yield corner). After ``max_cuts`` halvings in a row the run stops with
-:class:`ConvergenceError`, keeping everything computed so far. Steps grow again by ``grow``
+at once (the yield corner). After ``max_cuts`` halvings in a row, or ``max_steps`` steps
+tried, the run stops with :class:`ConvergenceError`, keeping everything computed so far; so
+does a start at a temperature where the material has no strength (Johnson–Cook is zero from
+theta_melt up: no load can be carried, and with inertia the strengthless specimen would
+creep on in ever smaller steps instead of failing). Steps grow again by ``grow``
 after easy convergence, but only ``hold_after_cut`` steps after the last cut.
 
 Inertia (``inertia=True``, the default): each step is a backward-Euler step in time,
@@ -41,6 +44,7 @@ from fem_tensile.discretization import Discretization
 from fem_tensile.fbar import element_system
 from fem_tensile.specimen import Specimen
 from material import layout
+from material.johnson_cook import flow_stress
 
 _YIELD_CORNER = "yield corner"  # _newton's answer for a step rejected on its predictor
 
@@ -62,6 +66,7 @@ class SolverOptions:
     bfgs_memory: int = 20
     refactor_ratio: float = 0.5  # refactorize after an iteration reducing the residual less
     max_cuts: int = 10
+    max_steps: int = 5000  # steps tried, converged or cut (runs of this project take 40-250)
     grow: float = 1.5
     easy_iterations: int = 10  # grow the step after converging in at most this many
     easy_factorizations: int = 3  # ... with at most this many tangent factorizations
@@ -160,6 +165,13 @@ class LoadStepper:
         state = PointState.initial(nel, nq, T0_K)
         if self.temperature_at is not None:
             state.T[:] = self.temperature_at(0.0)
+        T_start = float(state.T.flat[0])
+        if not flow_stress(self.packed, 0.0, 0.0, T_start)[0] > 0.0:
+            raise ConvergenceError(
+                f"no strength at {T_start:.2f} K: the flow stress is zero from theta_melt = "
+                f"{self.packed[layout.THETA_MELT]:.2f} K up, so the specimen cannot carry the "
+                f"pull (engineering strain reached 0)", 0.0)
+        tried = 0
         delta, last_du, last_step = 0.0, np.zeros(disc.n_dofs), 0.0
         target = max_strain * spec.gauge_length_m
         step = opt.first_step_strain * spec.gauge_length_m
@@ -170,6 +182,12 @@ class LoadStepper:
         self._dynamics = None  # (mass, u_n, v_n): set once the first step gave a velocity
         self._flowing = np.zeros((nel, nq), bool)  # points that flowed in the last step
         while delta < target * (1 - 1e-12):
+            tried += 1
+            if tried > opt.max_steps:
+                raise ConvergenceError(
+                    f"Newton did not converge to the end: {opt.max_steps} steps tried "
+                    f"(max_steps) by engineering strain {delta / spec.gauge_length_m:.4f}",
+                    delta / spec.gauge_length_m)
             step = min(step, opt.max_step_strain * spec.gauge_length_m)
             if target - delta < 1.5 * step:
                 # the rest in one step or two equal ones, never a sliver: a tiny last step

@@ -40,5 +40,5 @@ def test_tensile_failure_reports_strain_reached_and_keeps_curve(tmp_path) -> Non
                "isothermal")
     assert out.returncode == 1
     assert "Traceback" not in out.stderr
-    assert "did not converge" in out.stderr and "strain" in out.stderr
+    assert "no strength at 373.15 K" in out.stderr and "strain reached 0" in out.stderr
     assert (tmp_path / "out" / "curve.csv").exists()

@@ -69,6 +69,15 @@ def test_small_strain_force_equals_EA_delta_over_L(table7) -> None:
     assert force == pytest.approx(E * 9.6e-6 * np.log1p(strain) / (1 + strain), rel=1e-6)
 
 
+def test_a_run_out_of_steps_stops_and_keeps_the_steps_it_made(table7) -> None:
+    opts = TensileOptions(specimen="bar", solver=SolverOptions(max_steps=3))
+    r = run_tensile(table7, TensileCondition(23.0, 10.0, 0.5, "isothermal"), opts)
+    assert not r.completed
+    assert "3 steps tried (max_steps)" in r.message
+    assert r.strain_eng.size == 4 and r.strain_eng[-1] > 0.0  # the origin and three steps
+    assert f"engineering strain {r.strain_eng[-1]:.4f}" in r.message
+
+
 @pytest.fixture(scope="module")
 def dogbone_runs(table7):
     """The expensive dog-bone runs, shared by the tests below, on two processes of one Numba
