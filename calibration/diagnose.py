@@ -14,10 +14,10 @@ Procedure (documented for the user in docs/diagnose.md):
    (likelihood ratio, chi-square with as many degrees of freedom as it adds coefficients, at
    ALPHA shared among the candidates: Bonferroni), when it lowers the Bayesian information
    criterion (drop > k ln N), and when it lowers the held-out RMSE (checked for the three
-   significant candidates with the largest drops). The qualifying candidate with the lowest
-   held-out RMSE joins; the round repeats until none qualifies. So the
-   fewest terms that explain the data are kept, two effects are found when two are present,
-   and pure noise gives no finding.
+   significant candidates with the largest drops) by at least MIN_HELDOUT_GAIN. The
+   qualifying candidate with the lowest held-out RMSE joins; the round repeats until none
+   qualifies. So the fewest terms that explain the data are kept, two effects are found
+   when two are present, and pure noise gives no finding.
 4. What remains: the residual structure tests (``residuals.structure``) on the final model;
    a covariate still significant at ALPHA (Bonferroni over the covariates) becomes an
    ``unexplained`` finding with that covariate.
@@ -51,6 +51,10 @@ DEFAULT_FOLDS = 5
 # only need to predict the held-out curves to well below the noise: 1e-5 on the cost.
 FOLD_MAX_NFEV = 20
 HELDOUT_TOP = 3
+# A candidate must cut the held-out RMSE by 1 %: early-stopped fold fits wobble by about that
+# much (docs/diagnose.md; a 1e-12 change of the return map's path once moved one candidate's
+# held-out RMSE from 0.733 to 0.609 MPa against the baseline's 0.610, a gain of 1.0007).
+MIN_HELDOUT_GAIN = 1.01
 # Fits to all curves: 1e-6 relative on the chi-square is 0.003 of a 3000-point dataset, far
 # below the likelihood-ratio threshold (about 14), and a third of the cost of 1e-10.
 FIT_TOL = 1e-6
@@ -227,7 +231,8 @@ class Diagnoser:
             # ones that explain least are not worth five fold fits each).
             significant.sort(key=lambda n: trials[n].fit.chi2)
             qualified = [n for n in significant[:HELDOUT_TOP]
-                         if self.heldout(trials[n]).heldout_rmse_MPa < current.heldout_rmse_MPa]
+                         if self.heldout(trials[n]).heldout_rmse_MPa * MIN_HELDOUT_GAIN
+                         < current.heldout_rmse_MPa]
             if not qualified:
                 break
             best = min(qualified, key=lambda n: trials[n].heldout_rmse_MPa)

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from calibration.diagnose import condition_folds, diagnose
+from calibration.diagnose import MIN_HELDOUT_GAIN, condition_folds, diagnose
 from calibration.point_fit import ModelSpec, PointModel, noise_scale_MPa
 from calibration.residuals import structure
 from calibration.stage1 import with_values
@@ -179,6 +179,10 @@ def test_an_effect_no_candidate_has_is_reported_unexplained(table7) -> None:
     unexplained = [f for f in d.findings if f.effect == "unexplained"]
     assert unexplained, (factor, [(f.effect, f.gain) for f in d.findings])
     assert unexplained[0].covariate in ("elastic_strain", "temperature")
+    # no candidate joins on a held-out gain within the fold fits' wobble (on this draw
+    # self_heating reached 1.0007 before MIN_HELDOUT_GAIN)
+    assert all(f.marginal_gain >= MIN_HELDOUT_GAIN for f in d.findings
+               if f.effect != "unexplained"), [(f.effect, f.marginal_gain) for f in d.findings]
 
 
 @pytest.mark.slow
