@@ -17,6 +17,8 @@ in tension, which is where SPH clumps (the tensile instability).
 import numpy as np
 from numba import njit
 
+from material import linalg3
+
 
 @njit(cache=True)
 def monaghan_pi(vdotx, r2, h, c_mean, rho_mean, alpha, beta, eta):
@@ -35,43 +37,6 @@ def balsara(L: np.ndarray, cs: np.ndarray, h: float) -> np.ndarray:
 
 
 @njit(cache=True)
-def sym_eig3(a):
-    """Eigenvalues and eigenvectors (columns) of a symmetric 3x3 matrix by cyclic Jacobi.
-
-    A handful of sweeps reach round-off for 3x3; no LAPACK call inside the particle loop.
-    """
-    m = a.copy()
-    vec = np.eye(3)
-    for _ in range(12):
-        off = m[0, 1] ** 2 + m[0, 2] ** 2 + m[1, 2] ** 2
-        scale = m[0, 0] ** 2 + m[1, 1] ** 2 + m[2, 2] ** 2
-        if off <= 1e-30 * scale or off == 0.0:
-            break
-        for p, q in ((0, 1), (0, 2), (1, 2)):
-            if m[p, q] == 0.0:
-                continue
-            theta = 0.5 * (m[q, q] - m[p, p]) / m[p, q]
-            t = np.sign(theta) / (abs(theta) + np.sqrt(theta * theta + 1.0))
-            if theta == 0.0:
-                t = 1.0
-            c = 1.0 / np.sqrt(t * t + 1.0)
-            s = t * c
-            for k in range(3):  # m <- m J (columns p, q)
-                mkp, mkq = m[k, p], m[k, q]
-                m[k, p] = c * mkp - s * mkq
-                m[k, q] = s * mkp + c * mkq
-            for k in range(3):  # m <- J^T m (rows p, q)
-                mpk, mqk = m[p, k], m[q, k]
-                m[p, k] = c * mpk - s * mqk
-                m[q, k] = s * mpk + c * mqk
-            for k in range(3):
-                vkp, vkq = vec[k, p], vec[k, q]
-                vec[k, p] = c * vkp - s * vkq
-                vec[k, q] = s * vkp + c * vkq
-    return np.array([m[0, 0], m[1, 1], m[2, 2]]), vec
-
-
-@njit(cache=True)
 def artificial_stress(sigma, rho, eps):
     """R / rho^2: the tensor added to sigma / rho^2 in the momentum equation."""
     out = np.zeros((3, 3))
@@ -83,7 +48,7 @@ def artificial_stress(sigma, rho, eps):
         bound = max(bound, sigma[a, a] + abs(sigma[a, (a + 1) % 3]) + abs(sigma[a, (a + 2) % 3]))
     if bound <= 0.0:
         return out
-    lam, vec = sym_eig3(sigma)
+    lam, vec = linalg3.sym_eig(sigma)  # the FE kernels' Jacobi: one 3 x 3 eigensolver
     for k in range(3):
         if lam[k] > 0.0:
             r = -eps * lam[k] / (rho * rho)
