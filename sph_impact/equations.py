@@ -17,7 +17,8 @@ sweep 2, at x^{n+1} with sigma^{n+1}:
     dv_i/dt = sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 + f_ij^n (R_i + R_j) - Pi_ij I)
               . grad_i W_ij
   antisymmetric in i, j, so momentum is conserved to round-off.
-Each particle gathers over its own list and writes only its own entries (no atomics).
+Both sweeps run over half lists (neighbours.py): a pair's term is computed once and given to
+both particles, in slabs that no two threads write at once (no atomics).
 """
 
 import numpy as np
@@ -60,11 +61,12 @@ def _art_power(ratio, n):
     return out
 
 
-@njit(cache=True, parallel=True)
-def rates(offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, L, G, heat, work_as,
-          mu_max):
-    """Sweep 1: fills L, G, heat, work_as and mu_max (the largest |mu_ij|, for the time step)."""
-    n = x.shape[0]
+@njit(cache=True)
+def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, B, G, heat,
+              work_as, mu_max):
+    """The pairs (i, j > i) of sweep 1: each term once, added to i and to j (the terms are
+    symmetric in i, j: m_j (x_j - x_i) (x) grad_i W_ij to B_i is m_i times the same tensor to
+    B_j, and likewise for G, q and a_s, with R_j in j's)."""
     alpha, beta, eta = num[nm.ALPHA], num[nm.BETA], num[nm.ETA]
     as_n, w_dx = int(num[nm.AS_N]), num[nm.W_DX]
     norm = sigma(h, kernel)
@@ -73,84 +75,142 @@ def rates(offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, L, G, h
     art = w_dx > 0.0
     inv_wdx = 1.0 / w_dx if art else 0.0
     r2s = (SUPPORT * h) ** 2
-    for i in prange(n):
-        b00 = b01 = b02 = b10 = b11 = b12 = b20 = b21 = b22 = 0.0
-        g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0
-        q = 0.0
-        was = 0.0
-        mumax = 0.0
-        xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
-        vi0, vi1, vi2 = v[i, 0], v[i, 1], v[i, 2]
-        rhoi, ci, avi = rho[i], cs[i], av[i]
-        r00, r01, r02 = R[i, 0, 0], R[i, 0, 1], R[i, 0, 2]
-        r11, r12, r22 = R[i, 1, 1], R[i, 1, 2], R[i, 2, 2]
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbr[k]
-            d0 = wrap(x[j, 0] - xi0, period[0])
-            d1 = wrap(x[j, 1] - xi1, period[1])
-            d2 = wrap(x[j, 2] - xi2, period[2])
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
-            if r2 >= r2s:
-                continue
-            r = np.sqrt(r2)
-            f, df = shape(r * inv_h, kernel)
-            mj = m[j]
-            fac = -gnorm * df / r  # grad_i W = fac * (x_j - x_i)
-            g0, g1, g2 = fac * d0, fac * d1, fac * d2
-            mg0, mg1, mg2 = mj * g0, mj * g1, mj * g2
-            u0, u1, u2 = v[j, 0] - vi0, v[j, 1] - vi1, v[j, 2] - vi2
-            b00 += d0 * mg0
-            b01 += d0 * mg1
-            b02 += d0 * mg2
-            b10 += d1 * mg0
-            b11 += d1 * mg1
-            b12 += d1 * mg2
-            b20 += d2 * mg0
-            b21 += d2 * mg1
-            b22 += d2 * mg2
-            g00 += u0 * mg0
-            g01 += u0 * mg1
-            g02 += u0 * mg2
-            g10 += u1 * mg0
-            g11 += u1 * mg1
-            g12 += u1 * mg2
-            g20 += u2 * mg0
-            g21 += u2 * mg1
-            g22 += u2 * mg2
-            vdotx = u0 * d0 + u1 * d1 + u2 * d2  # = v_ij . x_ij
-            pi, mu = monaghan_pi(vdotx, r2, h, 0.5 * (ci + cs[j]), 0.5 * (rhoi + rho[j]),
-                                 alpha, beta, eta)
-            pi *= 0.5 * (avi + av[j])
-            q -= 0.5 * pi * (u0 * mg0 + u1 * mg1 + u2 * mg2)
-            mumax = max(mumax, -mu)
-            if art:
-                fn = _art_power(norm * f * inv_wdx, as_n)
-                rg0 = r00 * mg0 + r01 * mg1 + r02 * mg2
-                rg1 = r01 * mg0 + r11 * mg1 + r12 * mg2
-                rg2 = r02 * mg0 + r12 * mg1 + r22 * mg2
-                was += fn * (u0 * rg0 + u1 * rg1 + u2 * rg2)
-        # written entry by entry: nested-list array literals cost heap allocations per particle
-        B = np.empty((3, 3))
-        B[0, 0], B[0, 1], B[0, 2] = b00, b01, b02
-        B[1, 0], B[1, 1], B[1, 2] = b10, b11, b12
-        B[2, 0], B[2, 1], B[2, 2] = b20, b21, b22
-        Gi = G[i]
-        Gi[0, 0], Gi[0, 1], Gi[0, 2] = g00, g01, g02
-        Gi[1, 0], Gi[1, 1], Gi[1, 2] = g10, g11, g12
-        Gi[2, 0], Gi[2, 1], Gi[2, 2] = g20, g21, g22
-        _times_inverse(L[i], Gi, B, rhoi)
-        heat[i] = q
-        work_as[i] = was
-        mu_max[i] = mumax
+    b00 = b01 = b02 = b11 = b12 = b22 = 0.0
+    g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0
+    q = 0.0
+    was = 0.0
+    mumax = mu_max[i]
+    xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
+    vi0, vi1, vi2 = v[i, 0], v[i, 1], v[i, 2]
+    mi, rhoi, ci, avi = m[i], rho[i], cs[i], av[i]
+    r00, r01, r02 = R[i, 0, 0], R[i, 0, 1], R[i, 0, 2]
+    r11, r12, r22 = R[i, 1, 1], R[i, 1, 2], R[i, 2, 2]
+    for k in range(offsets[i], offsets[i + 1]):
+        j = nbr[k]
+        d0 = wrap(x[j, 0] - xi0, period[0])
+        d1 = wrap(x[j, 1] - xi1, period[1])
+        d2 = wrap(x[j, 2] - xi2, period[2])
+        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        if r2 >= r2s:
+            continue
+        r = np.sqrt(r2)
+        f, df = shape(r * inv_h, kernel)
+        mj = m[j]
+        fac = -gnorm * df / r  # grad_i W = fac * (x_j - x_i)
+        g0, g1, g2 = fac * d0, fac * d1, fac * d2
+        u0, u1, u2 = v[j, 0] - vi0, v[j, 1] - vi1, v[j, 2] - vi2
+        # the pair's tensors d (x) g (symmetric: g = fac d) and u (x) g, to i with m_j and
+        # to j with m_i; B's lower triangle is filled in at the end
+        t00, t01, t02 = d0 * g0, d0 * g1, d0 * g2
+        t11, t12, t22 = d1 * g1, d1 * g2, d2 * g2
+        b00 += mj * t00
+        b01 += mj * t01
+        b02 += mj * t02
+        b11 += mj * t11
+        b12 += mj * t12
+        b22 += mj * t22
+        Bj = B[j]
+        Bj[0, 0] += mi * t00
+        Bj[0, 1] += mi * t01
+        Bj[0, 2] += mi * t02
+        Bj[1, 1] += mi * t11
+        Bj[1, 2] += mi * t12
+        Bj[2, 2] += mi * t22
+        t00, t01, t02 = u0 * g0, u0 * g1, u0 * g2
+        t10, t11, t12 = u1 * g0, u1 * g1, u1 * g2
+        t20, t21, t22 = u2 * g0, u2 * g1, u2 * g2
+        g00 += mj * t00
+        g01 += mj * t01
+        g02 += mj * t02
+        g10 += mj * t10
+        g11 += mj * t11
+        g12 += mj * t12
+        g20 += mj * t20
+        g21 += mj * t21
+        g22 += mj * t22
+        Gj = G[j]
+        Gj[0, 0] += mi * t00
+        Gj[0, 1] += mi * t01
+        Gj[0, 2] += mi * t02
+        Gj[1, 0] += mi * t10
+        Gj[1, 1] += mi * t11
+        Gj[1, 2] += mi * t12
+        Gj[2, 0] += mi * t20
+        Gj[2, 1] += mi * t21
+        Gj[2, 2] += mi * t22
+        vdotx = u0 * d0 + u1 * d1 + u2 * d2  # = v_ij . x_ij
+        pi, mu = monaghan_pi(vdotx, r2, h, 0.5 * (ci + cs[j]), 0.5 * (rhoi + rho[j]),
+                             alpha, beta, eta)
+        pw = -0.5 * pi * 0.5 * (avi + av[j]) * (u0 * g0 + u1 * g1 + u2 * g2)
+        q += mj * pw
+        heat[j] += mi * pw
+        mumax = max(mumax, -mu)
+        mu_max[j] = max(mu_max[j], -mu)
+        if art:
+            fn = _art_power(norm * f * inv_wdx, as_n)
+            was += fn * mj * (u0 * (r00 * g0 + r01 * g1 + r02 * g2)
+                              + u1 * (r01 * g0 + r11 * g1 + r12 * g2)
+                              + u2 * (r02 * g0 + r12 * g1 + r22 * g2))
+            work_as[j] += fn * mi * (u0 * (R[j, 0, 0] * g0 + R[j, 0, 1] * g1 + R[j, 0, 2] * g2)
+                                     + u1 * (R[j, 0, 1] * g0 + R[j, 1, 1] * g1
+                                             + R[j, 1, 2] * g2)
+                                     + u2 * (R[j, 0, 2] * g0 + R[j, 1, 2] * g1
+                                             + R[j, 2, 2] * g2))
+    Bi = B[i]
+    Bi[0, 0] += b00
+    Bi[0, 1] += b01
+    Bi[0, 2] += b02
+    Bi[1, 1] += b11
+    Bi[1, 2] += b12
+    Bi[2, 2] += b22
+    Gi = G[i]
+    Gi[0, 0] += g00
+    Gi[0, 1] += g01
+    Gi[0, 2] += g02
+    Gi[1, 0] += g10
+    Gi[1, 1] += g11
+    Gi[1, 2] += g12
+    Gi[2, 0] += g20
+    Gi[2, 1] += g21
+    Gi[2, 2] += g22
+    heat[i] += q
+    work_as[i] += was
+    mu_max[i] = mumax
 
 
 @njit(cache=True, parallel=True)
-def forces(offsets, nbr, x, v, m, rho, cs, s, p, R, av, h, kernel, num, period, A, a):
-    """Sweep 2: acceleration from stress, artificial stress and viscosity into a.
+def rates(offsets, nbr, slabs, x, v, m, rho, cs, R, av, h, kernel, num, period, L, G, heat,
+          work_as, mu_max):
+    """Sweep 1: fills L, G, heat, work_as and mu_max (the largest |mu_ij|, for the time step).
 
-    A (n, >= 6) is scratch for sigma / rho^2 (xx, yy, zz, xy, xz, yz in its first six
-    columns), filled first so that the pair loop does no division per neighbour."""
+    B (symmetric, its upper triangle) is summed in L's memory and replaced by L = G B^-1 at
+    the end. The pairs of the even
+    slabs first, then the odd ones (neighbours.py): each slab's thread writes only its own
+    slab and the next."""
     n = x.shape[0]
+    for i in prange(n):
+        for a in range(3):
+            for b in range(3):
+                L[i, a, b] = 0.0
+                G[i, a, b] = 0.0
+        heat[i] = work_as[i] = mu_max[i] = 0.0
+    nslab = slabs.shape[0] - 1
+    for phase in range(2):
+        for k in prange((nslab - phase + 1) // 2):
+            s = 2 * k + phase
+            for i in range(slabs[s], slabs[s + 1]):
+                _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, L,
+                          G, heat, work_as, mu_max)
+    for i in prange(n):  # in place: _times_inverse reads all of B before it writes out
+        Bi = L[i]
+        Bi[1, 0], Bi[2, 0], Bi[2, 1] = Bi[0, 1], Bi[0, 2], Bi[1, 2]
+        _times_inverse(Bi, G[i], Bi, rho[i])
+
+
+@njit(cache=True)
+def _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, A, a):
+    """The pairs (i, j > i) of sweep 2: m_j T_ij . grad_i W_ij to a_i, the opposite m_i
+    T_ij . grad_i W_ij to a_j (T_ij symmetric in i, j; grad_j W_ji = -grad_i W_ij)."""
     alpha, beta, eta = num[nm.ALPHA], num[nm.BETA], num[nm.ETA]
     as_n, w_dx = int(num[nm.AS_N]), num[nm.W_DX]
     norm = sigma(h, kernel)
@@ -159,6 +219,66 @@ def forces(offsets, nbr, x, v, m, rho, cs, s, p, R, av, h, kernel, num, period, 
     art = w_dx > 0.0
     inv_wdx = 1.0 / w_dx if art else 0.0
     r2s = (SUPPORT * h) ** 2
+    a00, a11, a22 = A[i, 0], A[i, 1], A[i, 2]
+    a01, a02, a12 = A[i, 3], A[i, 4], A[i, 5]
+    r00, r01, r02 = R[i, 0, 0], R[i, 0, 1], R[i, 0, 2]
+    r11, r12, r22 = R[i, 1, 1], R[i, 1, 2], R[i, 2, 2]
+    xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
+    vi0, vi1, vi2 = v[i, 0], v[i, 1], v[i, 2]
+    mi, rhoi, ci, avi = m[i], rho[i], cs[i], av[i]
+    f0 = f1 = f2 = 0.0
+    for k in range(offsets[i], offsets[i + 1]):
+        j = nbr[k]
+        d0 = wrap(x[j, 0] - xi0, period[0])
+        d1 = wrap(x[j, 1] - xi1, period[1])
+        d2 = wrap(x[j, 2] - xi2, period[2])
+        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        if r2 >= r2s:
+            continue
+        r = np.sqrt(r2)
+        f, df = shape(r * inv_h, kernel)
+        fac = -gnorm * df / r
+        g0, g1, g2 = fac * d0, fac * d1, fac * d2  # grad_i W
+        vdotx = (v[j, 0] - vi0) * d0 + (v[j, 1] - vi1) * d1 + (v[j, 2] - vi2) * d2
+        pi = monaghan_pi(vdotx, r2, h, 0.5 * (ci + cs[j]), 0.5 * (rhoi + rho[j]), alpha,
+                         beta, eta)[0] * 0.5 * (avi + av[j])
+        t00 = a00 + A[j, 0] - pi
+        t11 = a11 + A[j, 1] - pi
+        t22 = a22 + A[j, 2] - pi
+        t01 = a01 + A[j, 3]
+        t02 = a02 + A[j, 4]
+        t12 = a12 + A[j, 5]
+        if art:
+            fn = _art_power(norm * f * inv_wdx, as_n)
+            t00 += fn * (r00 + R[j, 0, 0])
+            t11 += fn * (r11 + R[j, 1, 1])
+            t22 += fn * (r22 + R[j, 2, 2])
+            t01 += fn * (r01 + R[j, 0, 1])
+            t02 += fn * (r02 + R[j, 0, 2])
+            t12 += fn * (r12 + R[j, 1, 2])
+        p0 = t00 * g0 + t01 * g1 + t02 * g2
+        p1 = t01 * g0 + t11 * g1 + t12 * g2
+        p2 = t02 * g0 + t12 * g1 + t22 * g2
+        mj = m[j]
+        f0 += mj * p0
+        f1 += mj * p1
+        f2 += mj * p2
+        a[j, 0] -= mi * p0
+        a[j, 1] -= mi * p1
+        a[j, 2] -= mi * p2
+    a[i, 0] += f0
+    a[i, 1] += f1
+    a[i, 2] += f2
+
+
+@njit(cache=True, parallel=True)
+def forces(offsets, nbr, slabs, x, v, m, rho, cs, s, p, R, av, h, kernel, num, period, A, a):
+    """Sweep 2: acceleration from stress, artificial stress and viscosity into a.
+
+    A (n, >= 6) is scratch for sigma / rho^2 (xx, yy, zz, xy, xz, yz in its first six
+    columns), filled first so that the pair loop does no division per neighbour. Slabs as
+    in rates."""
+    n = x.shape[0]
     for i in prange(n):
         irho2 = 1.0 / (rho[i] * rho[i])
         A[i, 0] = (s[i, 0, 0] - p[i]) * irho2
@@ -167,48 +287,11 @@ def forces(offsets, nbr, x, v, m, rho, cs, s, p, R, av, h, kernel, num, period, 
         A[i, 3] = s[i, 0, 1] * irho2
         A[i, 4] = s[i, 0, 2] * irho2
         A[i, 5] = s[i, 1, 2] * irho2
-    for i in prange(n):
-        a00, a11, a22 = A[i, 0], A[i, 1], A[i, 2]
-        a01, a02, a12 = A[i, 3], A[i, 4], A[i, 5]
-        r00, r01, r02 = R[i, 0, 0], R[i, 0, 1], R[i, 0, 2]
-        r11, r12, r22 = R[i, 1, 1], R[i, 1, 2], R[i, 2, 2]
-        xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
-        vi0, vi1, vi2 = v[i, 0], v[i, 1], v[i, 2]
-        rhoi, ci, avi = rho[i], cs[i], av[i]
-        f0 = f1 = f2 = 0.0
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbr[k]
-            d0 = wrap(x[j, 0] - xi0, period[0])
-            d1 = wrap(x[j, 1] - xi1, period[1])
-            d2 = wrap(x[j, 2] - xi2, period[2])
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
-            if r2 >= r2s:
-                continue
-            r = np.sqrt(r2)
-            f, df = shape(r * inv_h, kernel)
-            mj = m[j]
-            fac = -gnorm * df / r * mj
-            g0, g1, g2 = fac * d0, fac * d1, fac * d2  # m_j grad_i W
-            vdotx = (v[j, 0] - vi0) * d0 + (v[j, 1] - vi1) * d1 + (v[j, 2] - vi2) * d2
-            pi = monaghan_pi(vdotx, r2, h, 0.5 * (ci + cs[j]), 0.5 * (rhoi + rho[j]), alpha,
-                             beta, eta)[0] * 0.5 * (avi + av[j])
-            t00 = a00 + A[j, 0] - pi
-            t11 = a11 + A[j, 1] - pi
-            t22 = a22 + A[j, 2] - pi
-            t01 = a01 + A[j, 3]
-            t02 = a02 + A[j, 4]
-            t12 = a12 + A[j, 5]
-            if art:
-                fn = _art_power(norm * f * inv_wdx, as_n)
-                t00 += fn * (r00 + R[j, 0, 0])
-                t11 += fn * (r11 + R[j, 1, 1])
-                t22 += fn * (r22 + R[j, 2, 2])
-                t01 += fn * (r01 + R[j, 0, 1])
-                t02 += fn * (r02 + R[j, 0, 2])
-                t12 += fn * (r12 + R[j, 1, 2])
-            f0 += t00 * g0 + t01 * g1 + t02 * g2
-            f1 += t01 * g0 + t11 * g1 + t12 * g2
-            f2 += t02 * g0 + t12 * g1 + t22 * g2
-        a[i, 0] = f0
-        a[i, 1] = f1
-        a[i, 2] = f2
+        a[i, 0] = a[i, 1] = a[i, 2] = 0.0
+    nslab = slabs.shape[0] - 1
+    for phase in range(2):
+        for k in prange((nslab - phase + 1) // 2):
+            sl = 2 * k + phase
+            for i in range(slabs[sl], slabs[sl + 1]):
+                _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period,
+                           A, a)

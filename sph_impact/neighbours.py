@@ -1,10 +1,18 @@
-"""Cell-list neighbour search with particles sorted by cell, O(N).
+"""Cell-list neighbour search with particles sorted by cell, O(N), and half lists.
 
 The particles' bounding box is cut into cubic cells half a list radius wide; particles are
-counting-sorted by cell (so neighbours are near in memory) and each particle gathers the
-particles of the 5^3 surrounding cells into a compressed list (``offsets``, ``nbr``). The list
-radius carries a Verlet skin: it is rebuilt only when some particle has moved more than half
-the skin since the last build, so a list stays exact for every pair inside the kernel support.
+counting-sorted by cell (so neighbours are near in memory) and each particle gathers from
+the 5^3 surrounding cells the neighbours that come after it in the sorted order: a half list
+(``offsets``, ``nbr``), each pair once, so that the sweeps evaluate a pair once and give it to
+both particles. The list radius carries a Verlet skin: it is rebuilt only when some particle
+has moved more than half the skin since the last build, so a list stays exact for every pair
+inside the kernel support.
+
+The sort runs layer by layer along the longest non-periodic axis; ``slabs`` cuts the sorted
+order into runs of whole layers, each at least REACH layers deep. A pair (i, j) of a half list
+then has j in i's slab or the next one, so the even slabs can scatter into their pairs in
+parallel without two threads writing one particle, and then the odd ones (the spatial
+decomposition by which molecular-dynamics codes use Newton's third law on several threads).
 """
 
 from __future__ import annotations
@@ -17,6 +25,9 @@ from sph_impact.state import State
 
 SKIN = 0.15  # skin as a fraction of the kernel support: rebuild every few steps, not each
 REACH = 2  # cells per list radius
+# Slabs wanted per build: each phase (even, odd) has ~32, so a thread's share on a few cores
+# is many slabs and the static split of a parallel loop stays balanced.
+SLABS = 64
 
 
 @njit(cache=True)
@@ -33,8 +44,8 @@ def wrap(d, period):
 
 @njit(cache=True)
 def _scan(i, xs, ks, dims, start, r2max, reach, period, out, at):
-    """Count the neighbours of i in the (2 reach + 1)^3 cells around its own; also store them
-    at out[at:] when out is not empty. Periodic axes wrap around."""
+    """Count the neighbours j > i of i in the (2 reach + 1)^3 cells around its own; also store
+    them at out[at:] when out is not empty. Periodic axes wrap around."""
     k = ks[i]
     c = (k % dims[0], (k // dims[0]) % dims[1], k // (dims[0] * dims[1]))
     store = out.shape[0] > 0
@@ -58,9 +69,7 @@ def _scan(i, xs, ks, dims, start, r2max, reach, period, out, at):
                     first, last = start[row + x0], start[row + x0 + 1]
                 else:  # the cells of a row are contiguous in the sorted order: one run
                     first, last = start[row + lo[0]], start[row + hi[0]]
-                for j in range(first, last):
-                    if j == i:
-                        continue
+                for j in range(max(first, i + 1), last):  # half list: j after i
                     d0 = wrap(xs[j, 0] - xs[i, 0], period[0])
                     d1 = wrap(xs[j, 1] - xs[i, 1], period[1])
                     d2 = wrap(xs[j, 2] - xs[i, 2], period[2])
@@ -71,33 +80,72 @@ def _scan(i, xs, ks, dims, start, r2max, reach, period, out, at):
     return found
 
 
+@njit(cache=True)
+def _slabs(start, layer_cells, layers, reach, target):
+    """Sorted-index bounds of runs of whole layers, each >= reach layers and, where the layers
+    allow, about `target` particles; a thin last run joins the one before it."""
+    bounds = np.empty(layers + 1, np.int64)
+    bounds[0] = 0
+    count = 1
+    first = 0
+    for layer in range(1, layers + 1):
+        at = start[layer * layer_cells]
+        if layer - first >= reach and at - bounds[count - 1] >= target:
+            bounds[count] = at
+            count += 1
+            first = layer
+    if count > 1 and layers - first < reach:  # the last layers: too thin for a slab of their own
+        count -= 1
+    bounds[count] = start[layers * layer_cells]
+    return bounds[: count + 1].copy()
+
+
 @njit(cache=True, parallel=True)
-def sorted_lists(x, cell, r2max, reach, origin, period):
-    """Sort x by cell and build full neighbour lists (self excluded) of the sorted particles.
+def sorted_lists(x, cell, r2max, reach, origin, period, slab_target):
+    """Sort x by cell and build the half neighbour lists (j > i) of the sorted particles.
 
     Along a periodic axis (period > 0) the cells tile [origin, origin + period) exactly and
-    x must lie inside it. Returns (order, offsets, nbr): x[order] is the sorted set; the
-    neighbours of sorted particle i are nbr[offsets[i]:offsets[i + 1]], in cell order.
+    x must lie inside it. Returns (order, offsets, nbr, slabs): x[order] is the sorted set;
+    the neighbours j > i of sorted particle i are nbr[offsets[i]:offsets[i + 1]], in cell
+    order; slabs (see the module) has about n / slab_target runs.
     """
     n = x.shape[0]
+    # axes by role: [fast, middle, slow]; the slow one (the layers) is the longest
+    # non-periodic axis, the fast one (contiguous runs of cells) the longest of the others
+    ext = np.zeros(3)
+    for d in range(3):
+        ext[d] = period[d] if period[d] > 0.0 else x[:, d].max() - x[:, d].min()
+    axes = np.empty(3, np.int64)
+    slow = -1
+    for d in range(3):
+        if period[d] <= 0.0 and (slow < 0 or ext[d] > ext[slow]):
+            slow = d
+    if slow < 0:  # every axis periodic: one slab, the sweeps run it on one thread
+        slow = 2
+    a1, a2 = (slow + 1) % 3, (slow + 2) % 3
+    fast, mid = (a1, a2) if ext[a1] >= ext[a2] else (a2, a1)
+    axes[0], axes[1], axes[2] = fast, mid, slow
     lo = np.empty(3)
     size = np.empty(3)
     dims = np.empty(3, np.int64)
-    for d in range(3):
+    per = np.empty(3)
+    for k in range(3):
+        d = axes[k]
+        per[k] = period[d]
         if period[d] > 0.0:
-            lo[d] = origin[d]
-            dims[d] = max(int(period[d] / cell), 1)
-            size[d] = period[d] / dims[d]
+            lo[k] = origin[d]
+            dims[k] = max(int(period[d] / cell), 1)
+            size[k] = period[d] / dims[k]
         else:
-            lo[d] = x[:, d].min()
-            dims[d] = int((x[:, d].max() - lo[d]) / cell) + 1
-            size[d] = cell
+            lo[k] = x[:, d].min()
+            dims[k] = int((x[:, d].max() - lo[k]) / cell) + 1
+            size[k] = cell
     ncell = dims[0] * dims[1] * dims[2]
     key = np.empty(n, np.int64)
     for i in prange(n):
-        c0 = min(max(int((x[i, 0] - lo[0]) / size[0]), 0), dims[0] - 1)
-        c1 = min(max(int((x[i, 1] - lo[1]) / size[1]), 0), dims[1] - 1)
-        c2 = min(max(int((x[i, 2] - lo[2]) / size[2]), 0), dims[2] - 1)
+        c0 = min(max(int((x[i, fast] - lo[0]) / size[0]), 0), dims[0] - 1)
+        c1 = min(max(int((x[i, mid] - lo[1]) / size[1]), 0), dims[1] - 1)
+        c2 = min(max(int((x[i, slow] - lo[2]) / size[2]), 0), dims[2] - 1)
         key[i] = (c2 * dims[1] + c1) * dims[0] + c0
     start = np.zeros(ncell + 1, np.int64)
     for i in range(n):
@@ -109,22 +157,27 @@ def sorted_lists(x, cell, r2max, reach, origin, period):
     for i in range(n):  # stable: equal keys keep their previous order
         order[fill[key[i]]] = i
         fill[key[i]] += 1
-    xs = np.empty((n, 3))
+    xs = np.empty((n, 3))  # sorted, axes by role (distances do not depend on the axes' order)
     ks = np.empty(n, np.int64)
     for i in prange(n):
-        xs[i] = x[order[i]]
+        for k in range(3):
+            xs[i, k] = x[order[i], axes[k]]
         ks[i] = key[order[i]]
 
     counts = np.zeros(n + 1, np.int64)
     empty = np.empty(0, np.int32)
     for i in prange(n):
-        counts[i + 1] = _scan(i, xs, ks, dims, start, r2max, reach, period, empty, 0)
+        counts[i + 1] = _scan(i, xs, ks, dims, start, r2max, reach, per, empty, 0)
     for i in range(n):
         counts[i + 1] += counts[i]
     nbr = np.empty(counts[n], np.int32)
     for i in prange(n):
-        _scan(i, xs, ks, dims, start, r2max, reach, period, nbr, counts[i])
-    return order, counts, nbr
+        _scan(i, xs, ks, dims, start, r2max, reach, per, nbr, counts[i])
+    if period[slow] > 0.0:
+        slabs = np.array([0, n], np.int64)
+    else:
+        slabs = _slabs(start, dims[0] * dims[1], dims[2], reach, max(n // slab_target, 1))
+    return order, counts, nbr, slabs
 
 
 def list_radius(h: float) -> float:
@@ -157,11 +210,12 @@ def update(state: State, force: bool = False) -> bool:
     # scratch (L, G, A, ...): it is in the old particle order, and the step refills it.
     for name in [k for k, v in sc.items() if isinstance(v, np.ndarray)]:
         del sc[name]
-    order, offsets, nbr = sorted_lists(state.x, cell_size(state.x, radius), radius * radius,
-                                       REACH, state.origin, period)
+    order, offsets, nbr, slabs = sorted_lists(state.x, cell_size(state.x, radius),
+                                              radius * radius, REACH, state.origin, period,
+                                              SLABS)
     state.permute(order)
     state.x_ref = state.x.copy()
-    sc["offsets"], sc["nbr"] = offsets, nbr
+    sc["offsets"], sc["nbr"], sc["slabs"] = offsets, nbr, slabs
     sc["rebuilds"] = sc.get("rebuilds", 0) + 1  # diagnostics (bench)
     return True
 
@@ -181,7 +235,8 @@ def max_moved2(x, x_ref, period):
 
 @njit(cache=True, parallel=True)
 def count_within(offsets, nbr, x, r2max, period):
-    """Number of listed (i, j) pairs closer than sqrt(r2max), without temporaries."""
+    """Number of ordered pairs (i, j) closer than sqrt(r2max) in the half lists: each listed
+    pair counts twice, as (i, j) and (j, i)."""
     total = 0
     for i in prange(x.shape[0]):
         for k in range(offsets[i], offsets[i + 1]):
@@ -190,17 +245,5 @@ def count_within(offsets, nbr, x, r2max, period):
             d1 = wrap(x[j, 1] - x[i, 1], period[1])
             d2 = wrap(x[j, 2] - x[i, 2], period[2])
             if d0 * d0 + d1 * d1 + d2 * d2 < r2max:
-                total += 1
+                total += 2
     return total
-
-
-def neighbours_within(state: State, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """(i, j) of every listed pair closer than radius, for diagnostics and tests."""
-    offsets, nbr = state.scratch["offsets"], state.scratch["nbr"]
-    i = np.repeat(np.arange(state.n), np.diff(offsets))
-    j = nbr.astype(np.int64)
-    d = state.x[j] - state.x[i]
-    per = state.period
-    d = np.where(per > 0, d - per * np.floor(d / np.where(per > 0, per, 1.0) + 0.5), d)
-    close = np.sum(d**2, axis=1) < radius * radius
-    return i[close], j[close]

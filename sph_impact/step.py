@@ -68,9 +68,9 @@ def _scratch(state: State, name: str, shape: tuple[int, ...]) -> np.ndarray:
 def velocity_gradient(state: State) -> None:
     n = state.n
     sc = state.scratch
-    equations.rates(sc["offsets"], sc["nbr"], state.x, state.v, state.m, state.rho, state.cs,
-                    state.R, state.av_switch, state.h, state.kernel, state.num, state.period,
-                    _scratch(state, "L", (n, 3, 3)),
+    equations.rates(sc["offsets"], sc["nbr"], sc["slabs"], state.x, state.v, state.m, state.rho,
+                    state.cs, state.R, state.av_switch, state.h, state.kernel, state.num,
+                    state.period, _scratch(state, "L", (n, 3, 3)),
                     _scratch(state, "G", (n, 3, 3)), _scratch(state, "heat", (n,)),
                     _scratch(state, "work_as", (n,)), state.mu_max)
 
@@ -89,8 +89,8 @@ def internal_forces(state: State, v: np.ndarray | None = None) -> None:
     step's sweep 1, which refills it (48 bytes a particle fewer at the peak)."""
     sc = state.scratch
     G = _scratch(state, "G", (state.n, 3, 3))
-    equations.forces(sc["offsets"], sc["nbr"], state.x, state.v if v is None else v, state.m,
-                     state.rho, state.cs,
+    equations.forces(sc["offsets"], sc["nbr"], sc["slabs"], state.x,
+                     state.v if v is None else v, state.m, state.rho, state.cs,
                      state.s, state.p, state.R, state.av_switch, state.h, state.kernel,
                      state.num, state.period,
                      G.reshape(state.n, 9), state.a)

@@ -17,10 +17,10 @@ from sph_impact.step import initialize, internal_forces, step, velocity_gradient
 from sph_impact.viscosity import artificial_stress
 
 
-def _blob(seed: int = 0):
+def _blob(seed: int = 0, spacing_m: float = 1e-3):
     """A small aluminium block with random velocities and stresses (tension included)."""
     al = resolve_material("al2024_t351", None, "test", "material")
-    case = ImpactCase("blob", 1e-3, 1e-6, (Body("b", "box", al, size_m=(6e-3, 5e-3, 4e-3)),),
+    case = ImpactCase("blob", spacing_m, 1e-6, (Body("b", "box", al, size_m=(6e-3, 5e-3, 4e-3)),),
                       analysis="none")
     st = build_state(case)
     initialize(st)
@@ -64,6 +64,74 @@ def test_energy_equation_is_the_partner_of_the_momentum_equation() -> None:
     scale = np.sum(np.abs(st.m * np.sum(st.v * st.a, axis=1)))
     assert np.sum(st.m * sc["heat"]) > 0  # viscosity does dissipate here
     assert abs(power + gain) < 1e-11 * scale  # round-off; a mismatched term is O(0.1)
+
+
+def _dense_sweeps(st):
+    """The sums of sweeps 1 and 2 (equations.py) over every ordered pair inside the support,
+    from a k-d tree and numpy: the reference for the half lists' scatter."""
+    from scipy.spatial import cKDTree
+
+    from sph_impact import numerics as nm
+    from sph_impact.kernels import CUBIC_SPLINE
+
+    assert st.kernel == CUBIC_SPLINE
+    h, num = st.h, st.num
+    p = cKDTree(st.x).query_pairs(2.0 * h, output_type="ndarray")
+    i, j = np.concatenate([p[:, 0], p[:, 1]]), np.concatenate([p[:, 1], p[:, 0]])
+    d = st.x[j] - st.x[i]
+    r2 = np.sum(d * d, axis=1)
+    r = np.sqrt(r2)
+    q = r / h
+    sig = 1.0 / (np.pi * h**3)
+    f = 0.25 * (2 - q) ** 3 - np.maximum(1 - q, 0) ** 3
+    df = -0.75 * (2 - q) ** 2 + 3 * np.maximum(1 - q, 0) ** 2
+    g = (-sig / h * df / r)[:, None] * d  # grad_i W_ij
+    mg = st.m[j, None] * g
+    u = st.v[j] - st.v[i]
+    vdotx = np.sum(u * d, axis=1)
+    mu = h * np.minimum(vdotx, 0) / (r2 + (num[nm.ETA] * h) ** 2)
+    pi = ((-num[nm.ALPHA] * 0.5 * (st.cs[i] + st.cs[j]) * mu + num[nm.BETA] * mu**2)
+          / (0.5 * (st.rho[i] + st.rho[j])) * 0.5 * (st.av_switch[i] + st.av_switch[j]))
+    fn = (sig * f / num[nm.W_DX]) ** int(num[nm.AS_N])
+
+    def total(values):
+        out = np.zeros((st.n,) + values.shape[1:])
+        np.add.at(out, i, values)
+        return out
+
+    G = total(u[:, :, None] * mg[:, None, :])
+    B = total(d[:, :, None] * mg[:, None, :])
+    heat = total(-0.5 * pi * np.sum(u * mg, axis=1))
+    work_as = total(fn * np.einsum("pa,pab,pb->p", u, st.R[i], mg))
+    mu_max = np.zeros(st.n)
+    np.maximum.at(mu_max, i, -mu)
+    sigma = st.s - st.p[:, None, None] * np.eye(3)
+    A = sigma / st.rho[:, None, None] ** 2
+    T = A[i] + A[j] + fn[:, None, None] * (st.R[i] + st.R[j]) - pi[:, None, None] * np.eye(3)
+    a = total(np.einsum("pab,pb->pa", T, mg))
+    return G, B, heat, work_as, mu_max, a
+
+
+def test_sweeps_over_half_lists_equal_the_sums_over_every_pair() -> None:
+    """Each pair is evaluated once and given to both particles, slab by slab (two threads or
+    more): the result is the plain sum over all ordered pairs, to round-off."""
+    st = _blob(3, spacing_m=0.4e-3)
+    assert len(st.scratch["slabs"]) - 1 >= 4  # the blob has slabs to run in parallel
+    G, B, heat, work_as, mu_max, a = _dense_sweeps(st)
+    velocity_gradient(st)
+    sc = st.scratch
+
+    def close(got, want):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
+
+    close(sc["G"], G)
+    close(sc["L"], np.einsum("nab,nbc->nac", G, np.linalg.inv(B)))  # every B well-shaped
+    close(sc["heat"], heat)
+    close(sc["work_as"], work_as)
+    close(st.mu_max, mu_max)
+    assert np.abs(work_as).max() > 0 and heat.max() > 0  # the terms are really there
+    internal_forces(st)
+    close(st.a, a)
 
 
 def test_corrected_velocity_gradient_is_exact_for_linear_fields() -> None:
