@@ -43,36 +43,43 @@ def wrap(d, period):
 
 
 @njit(cache=True)
+def _cells_around(c, reach, dim, period):
+    """[lo, hi) of the cells within reach of cell c along an axis: clipped to the grid, or
+    running past its ends on a periodic axis (the caller wraps them)."""
+    if period > 0.0:
+        return c - reach, c + reach + 1
+    return max(c - reach, 0), min(c + reach + 1, dim)
+
+
+@njit(cache=True)
 def _scan(i, xs, ks, dims, start, r2max, reach, period, out, at):
     """Count the neighbours j > i of i in the (2 reach + 1)^3 cells around its own; also store
     them at out[at:] when out is not empty. Periodic axes wrap around."""
     k = ks[i]
-    c = (k % dims[0], (k // dims[0]) % dims[1], k // (dims[0] * dims[1]))
+    c0, c1, c2 = k % dims[0], (k // dims[0]) % dims[1], k // (dims[0] * dims[1])
     store = out.shape[0] > 0
     found = 0
-    lo = np.empty(3, np.int64)
-    hi = np.empty(3, np.int64)
-    for d in range(3):
-        if period[d] > 0.0:
-            lo[d], hi[d] = c[d] - reach, c[d] + reach + 1
-        else:
-            lo[d], hi[d] = max(c[d] - reach, 0), min(c[d] + reach + 1, dims[d])
-    runs_x = hi[0] - lo[0] if period[0] > 0.0 else 1  # periodic x: one run per cell
-    for zz in range(lo[2], hi[2]):
+    # the stencil's cell ranges (scalars: no arrays allocated per particle and scan)
+    lo0, hi0 = _cells_around(c0, reach, dims[0], period[0])
+    lo1, hi1 = _cells_around(c1, reach, dims[1], period[1])
+    lo2, hi2 = _cells_around(c2, reach, dims[2], period[2])
+    xi0, xi1, xi2 = xs[i, 0], xs[i, 1], xs[i, 2]
+    runs_x = hi0 - lo0 if period[0] > 0.0 else 1  # periodic x: one run per cell
+    for zz in range(lo2, hi2):
         z = zz % dims[2]
-        for yy in range(lo[1], hi[1]):
+        for yy in range(lo1, hi1):
             y = yy % dims[1]
             row = (z * dims[1] + y) * dims[0]
             for run in range(runs_x):
                 if period[0] > 0.0:
-                    x0 = (lo[0] + run) % dims[0]
+                    x0 = (lo0 + run) % dims[0]
                     first, last = start[row + x0], start[row + x0 + 1]
                 else:  # the cells of a row are contiguous in the sorted order: one run
-                    first, last = start[row + lo[0]], start[row + hi[0]]
+                    first, last = start[row + lo0], start[row + hi0]
                 for j in range(max(first, i + 1), last):  # half list: j after i
-                    d0 = wrap(xs[j, 0] - xs[i, 0], period[0])
-                    d1 = wrap(xs[j, 1] - xs[i, 1], period[1])
-                    d2 = wrap(xs[j, 2] - xs[i, 2], period[2])
+                    d0 = wrap(xs[j, 0] - xi0, period[0])
+                    d1 = wrap(xs[j, 1] - xi1, period[1])
+                    d2 = wrap(xs[j, 2] - xi2, period[2])
                     if d0 * d0 + d1 * d1 + d2 * d2 < r2max:
                         if store:
                             out[at + found] = j
