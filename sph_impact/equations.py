@@ -62,21 +62,52 @@ def _art_power(ratio, n):
 
 
 @njit(cache=True)
+def _pair_constants(num, h, kernel):
+    """What both pair loops need from the numerics: the viscosity's alpha, beta, eta; the
+    artificial stress's exponent, whether it is on and 1 / W(dx); the kernel's norm, 1 / h,
+    the gradient factor (dW/dr = gnorm f'(q)) and the squared support."""
+    w_dx = num[nm.W_DX]
+    norm = sigma(h, kernel)
+    art = w_dx > 0.0
+    return (num[nm.ALPHA], num[nm.BETA], num[nm.ETA], int(num[nm.AS_N]), norm, 1.0 / h,
+            norm / h, art, 1.0 / w_dx if art else 0.0, (SUPPORT * h) ** 2)
+
+
+@njit(cache=True)
+def _separation(x, j, xi0, xi1, xi2, period):
+    """x_j - x_i (minimum image on periodic axes) and its squared length."""
+    d0 = wrap(x[j, 0] - xi0, period[0])
+    d1 = wrap(x[j, 1] - xi1, period[1])
+    d2 = wrap(x[j, 2] - xi2, period[2])
+    return d0, d1, d2, d0 * d0 + d1 * d1 + d2 * d2
+
+
+@njit(cache=True)
+def _add_outer(M, w, a, b):
+    """M += w a (x) b for 3-tuples a, b (the loops unroll)."""
+    for p in range(3):
+        wa = w * a[p]
+        for q in range(3):
+            M[p, q] += wa * b[q]
+
+
+@njit(cache=True)
+def _add_sym_outer(M, w, a):
+    """The upper triangle of M += w a (x) a."""
+    for p in range(3):
+        wa = w * a[p]
+        for q in range(p, 3):
+            M[p, q] += wa * a[q]
+
+
+@njit(cache=True)
 def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, B, G, heat,
               work_as, mu_max):
     """The pairs (i, j > i) of sweep 1: each term once, added to i and to j (the terms are
     symmetric in i, j: m_j (x_j - x_i) (x) grad_i W_ij to B_i is m_i times the same tensor to
     B_j, and likewise for G, q and a_s, with R_j in j's)."""
-    alpha, beta, eta = num[nm.ALPHA], num[nm.BETA], num[nm.ETA]
-    as_n, w_dx = int(num[nm.AS_N]), num[nm.W_DX]
-    norm = sigma(h, kernel)
-    inv_h = 1.0 / h
-    gnorm = norm * inv_h  # dW/dr = gnorm f'(q)
-    art = w_dx > 0.0
-    inv_wdx = 1.0 / w_dx if art else 0.0
-    r2s = (SUPPORT * h) ** 2
-    b00 = b01 = b02 = b11 = b12 = b22 = 0.0
-    g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0
+    alpha, beta, eta, as_n, norm, inv_h, gnorm, art, inv_wdx, r2s = _pair_constants(num, h,
+                                                                                   kernel)
     q = 0.0
     was = 0.0
     mumax = mu_max[i]
@@ -87,10 +118,7 @@ def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, 
     r11, r12, r22 = R[i, 1, 1], R[i, 1, 2], R[i, 2, 2]
     for k in range(offsets[i], offsets[i + 1]):
         j = nbr[k]
-        d0 = wrap(x[j, 0] - xi0, period[0])
-        d1 = wrap(x[j, 1] - xi1, period[1])
-        d2 = wrap(x[j, 2] - xi2, period[2])
-        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        d0, d1, d2, r2 = _separation(x, j, xi0, xi1, xi2, period)
         if r2 >= r2s:
             continue
         r = np.sqrt(r2)
@@ -99,45 +127,12 @@ def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, 
         fac = -gnorm * df / r  # grad_i W = fac * (x_j - x_i)
         g0, g1, g2 = fac * d0, fac * d1, fac * d2
         u0, u1, u2 = v[j, 0] - vi0, v[j, 1] - vi1, v[j, 2] - vi2
-        # the pair's tensors d (x) g (symmetric: g = fac d) and u (x) g, to i with m_j and
-        # to j with m_i; B's lower triangle is filled in at the end
-        t00, t01, t02 = d0 * g0, d0 * g1, d0 * g2
-        t11, t12, t22 = d1 * g1, d1 * g2, d2 * g2
-        b00 += mj * t00
-        b01 += mj * t01
-        b02 += mj * t02
-        b11 += mj * t11
-        b12 += mj * t12
-        b22 += mj * t22
-        Bj = B[j]
-        Bj[0, 0] += mi * t00
-        Bj[0, 1] += mi * t01
-        Bj[0, 2] += mi * t02
-        Bj[1, 1] += mi * t11
-        Bj[1, 2] += mi * t12
-        Bj[2, 2] += mi * t22
-        t00, t01, t02 = u0 * g0, u0 * g1, u0 * g2
-        t10, t11, t12 = u1 * g0, u1 * g1, u1 * g2
-        t20, t21, t22 = u2 * g0, u2 * g1, u2 * g2
-        g00 += mj * t00
-        g01 += mj * t01
-        g02 += mj * t02
-        g10 += mj * t10
-        g11 += mj * t11
-        g12 += mj * t12
-        g20 += mj * t20
-        g21 += mj * t21
-        g22 += mj * t22
-        Gj = G[j]
-        Gj[0, 0] += mi * t00
-        Gj[0, 1] += mi * t01
-        Gj[0, 2] += mi * t02
-        Gj[1, 0] += mi * t10
-        Gj[1, 1] += mi * t11
-        Gj[1, 2] += mi * t12
-        Gj[2, 0] += mi * t20
-        Gj[2, 1] += mi * t21
-        Gj[2, 2] += mi * t22
+        # the pair's d (x) grad W (symmetric) and u (x) grad W, to i with m_j, to j with m_i;
+        # B's lower triangle is filled in at the end
+        _add_sym_outer(B[i], mj * fac, (d0, d1, d2))
+        _add_sym_outer(B[j], mi * fac, (d0, d1, d2))
+        _add_outer(G[i], mj, (u0, u1, u2), (g0, g1, g2))
+        _add_outer(G[j], mi, (u0, u1, u2), (g0, g1, g2))
         vdotx = u0 * d0 + u1 * d1 + u2 * d2  # = v_ij . x_ij
         pi, mu = monaghan_pi(vdotx, r2, h, 0.5 * (ci + cs[j]), 0.5 * (rhoi + rho[j]),
                              alpha, beta, eta)
@@ -156,23 +151,6 @@ def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, 
                                              + R[j, 1, 2] * g2)
                                      + u2 * (R[j, 0, 2] * g0 + R[j, 1, 2] * g1
                                              + R[j, 2, 2] * g2))
-    Bi = B[i]
-    Bi[0, 0] += b00
-    Bi[0, 1] += b01
-    Bi[0, 2] += b02
-    Bi[1, 1] += b11
-    Bi[1, 2] += b12
-    Bi[2, 2] += b22
-    Gi = G[i]
-    Gi[0, 0] += g00
-    Gi[0, 1] += g01
-    Gi[0, 2] += g02
-    Gi[1, 0] += g10
-    Gi[1, 1] += g11
-    Gi[1, 2] += g12
-    Gi[2, 0] += g20
-    Gi[2, 1] += g21
-    Gi[2, 2] += g22
     heat[i] += q
     work_as[i] += was
     mu_max[i] = mumax
@@ -184,9 +162,8 @@ def rates(offsets, nbr, slabs, x, v, m, rho, cs, R, av, h, kernel, num, period, 
     """Sweep 1: fills L, G, heat, work_as and mu_max (the largest |mu_ij|, for the time step).
 
     B (symmetric, its upper triangle) is summed in L's memory and replaced by L = G B^-1 at
-    the end. The pairs of the even
-    slabs first, then the odd ones (neighbours.py): each slab's thread writes only its own
-    slab and the next."""
+    the end. The pairs of the even slabs first, then those of the odd ones (neighbours.py):
+    each slab's thread writes only its own slab and the next."""
     n = x.shape[0]
     for i in prange(n):
         for a in range(3):
@@ -211,14 +188,8 @@ def rates(offsets, nbr, slabs, x, v, m, rho, cs, R, av, h, kernel, num, period, 
 def _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, A, a):
     """The pairs (i, j > i) of sweep 2: m_j T_ij . grad_i W_ij to a_i, the opposite m_i
     T_ij . grad_i W_ij to a_j (T_ij symmetric in i, j; grad_j W_ji = -grad_i W_ij)."""
-    alpha, beta, eta = num[nm.ALPHA], num[nm.BETA], num[nm.ETA]
-    as_n, w_dx = int(num[nm.AS_N]), num[nm.W_DX]
-    norm = sigma(h, kernel)
-    inv_h = 1.0 / h
-    gnorm = norm * inv_h
-    art = w_dx > 0.0
-    inv_wdx = 1.0 / w_dx if art else 0.0
-    r2s = (SUPPORT * h) ** 2
+    alpha, beta, eta, as_n, norm, inv_h, gnorm, art, inv_wdx, r2s = _pair_constants(num, h,
+                                                                                   kernel)
     a00, a11, a22 = A[i, 0], A[i, 1], A[i, 2]
     a01, a02, a12 = A[i, 3], A[i, 4], A[i, 5]
     r00, r01, r02 = R[i, 0, 0], R[i, 0, 1], R[i, 0, 2]
@@ -229,10 +200,7 @@ def _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period,
     f0 = f1 = f2 = 0.0
     for k in range(offsets[i], offsets[i + 1]):
         j = nbr[k]
-        d0 = wrap(x[j, 0] - xi0, period[0])
-        d1 = wrap(x[j, 1] - xi1, period[1])
-        d2 = wrap(x[j, 2] - xi2, period[2])
-        r2 = d0 * d0 + d1 * d1 + d2 * d2
+        d0, d1, d2, r2 = _separation(x, j, xi0, xi1, xi2, period)
         if r2 >= r2s:
             continue
         r = np.sqrt(r2)
