@@ -108,13 +108,14 @@ def _slabs(start, layer_cells, layers, reach, target):
 
 
 @njit(cache=True, parallel=True)
-def sorted_lists(x, cell, r2max, reach, origin, period, slab_target):
+def sorted_lists(x, cell, r2max, reach, origin, period, slabs_wanted):
     """Sort x by cell and build the half neighbour lists (j > i) of the sorted particles.
 
     Along a periodic axis (period > 0) the cells tile [origin, origin + period) exactly and
     x must lie inside it. Returns (order, offsets, nbr, slabs): x[order] is the sorted set;
     the neighbours j > i of sorted particle i are nbr[offsets[i]:offsets[i + 1]], in cell
-    order; slabs (see the module) has about n / slab_target runs.
+    order; slabs (see the module) has at most about slabs_wanted runs, fewer where the
+    layers are too few.
     """
     n = x.shape[0]
     # axes by role: [fast, middle, slow]; the slow one (the layers) is the longest
@@ -183,7 +184,7 @@ def sorted_lists(x, cell, r2max, reach, origin, period, slab_target):
     if period[slow] > 0.0:
         slabs = np.array([0, n], np.int64)
     else:
-        slabs = _slabs(start, dims[0] * dims[1], dims[2], reach, max(n // slab_target, 1))
+        slabs = _slabs(start, dims[0] * dims[1], dims[2], reach, max(n // slabs_wanted, 1))
     return order, counts, nbr, slabs
 
 
