@@ -101,21 +101,26 @@ def _add_sym_outer(M, w, a):
 
 
 @njit(cache=True)
-def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, B, G, heat,
-              work_as, mu_max):
+def _form(S, a, b):
+    """a . S b for a symmetric 3 x 3 S (its upper triangle) and 3-tuples a, b."""
+    return (a[0] * (S[0, 0] * b[0] + S[0, 1] * b[1] + S[0, 2] * b[2])
+            + a[1] * (S[0, 1] * b[0] + S[1, 1] * b[1] + S[1, 2] * b[2])
+            + a[2] * (S[0, 2] * b[0] + S[1, 2] * b[1] + S[2, 2] * b[2]))
+
+
+@njit(cache=True)
+def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts, period, B, G,
+              heat, work_as, mu_max):
     """The pairs (i, j > i) of sweep 1: each term once, added to i and to j (the terms are
     symmetric in i, j: m_j (x_j - x_i) (x) grad_i W_ij to B_i is m_i times the same tensor to
     B_j, and likewise for G, q and a_s, with R_j in j's)."""
-    alpha, beta, eta, as_n, norm, inv_h, gnorm, art, inv_wdx, r2s = _pair_constants(num, h,
-                                                                                   kernel)
+    alpha, beta, eta, as_n, norm, inv_h, gnorm, art, inv_wdx, r2s = consts
     q = 0.0
     was = 0.0
     mumax = mu_max[i]
     xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
     vi0, vi1, vi2 = v[i, 0], v[i, 1], v[i, 2]
     mi, rhoi, ci, avi = m[i], rho[i], cs[i], av[i]
-    r00, r01, r02 = R[i, 0, 0], R[i, 0, 1], R[i, 0, 2]
-    r11, r12, r22 = R[i, 1, 1], R[i, 1, 2], R[i, 2, 2]
     for k in range(offsets[i], offsets[i + 1]):
         j = nbr[k]
         d0, d1, d2, r2 = _separation(x, j, xi0, xi1, xi2, period)
@@ -143,14 +148,8 @@ def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, 
         mu_max[j] = max(mu_max[j], -mu)
         if art:
             fn = _art_power(norm * f * inv_wdx, as_n)
-            was += fn * mj * (u0 * (r00 * g0 + r01 * g1 + r02 * g2)
-                              + u1 * (r01 * g0 + r11 * g1 + r12 * g2)
-                              + u2 * (r02 * g0 + r12 * g1 + r22 * g2))
-            work_as[j] += fn * mi * (u0 * (R[j, 0, 0] * g0 + R[j, 0, 1] * g1 + R[j, 0, 2] * g2)
-                                     + u1 * (R[j, 0, 1] * g0 + R[j, 1, 1] * g1
-                                             + R[j, 1, 2] * g2)
-                                     + u2 * (R[j, 0, 2] * g0 + R[j, 1, 2] * g1
-                                             + R[j, 2, 2] * g2))
+            was += fn * mj * _form(R[i], (u0, u1, u2), (g0, g1, g2))
+            work_as[j] += fn * mi * _form(R[j], (u0, u1, u2), (g0, g1, g2))
     heat[i] += q
     work_as[i] += was
     mu_max[i] = mumax
@@ -171,13 +170,14 @@ def rates(offsets, nbr, slabs, x, v, m, rho, cs, R, av, h, kernel, num, period, 
                 L[i, a, b] = 0.0
                 G[i, a, b] = 0.0
         heat[i] = work_as[i] = mu_max[i] = 0.0
+    consts = _pair_constants(num, h, kernel)
     nslab = slabs.shape[0] - 1
     for phase in range(2):
         for k in prange((nslab - phase + 1) // 2):
             s = 2 * k + phase
             for i in range(slabs[s], slabs[s + 1]):
-                _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, L,
-                          G, heat, work_as, mu_max)
+                _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts, period,
+                          L, G, heat, work_as, mu_max)
     for i in prange(n):  # in place: _times_inverse reads all of B before it writes out
         Bi = L[i]
         Bi[1, 0], Bi[2, 0], Bi[2, 1] = Bi[0, 1], Bi[0, 2], Bi[1, 2]
@@ -185,11 +185,10 @@ def rates(offsets, nbr, slabs, x, v, m, rho, cs, R, av, h, kernel, num, period, 
 
 
 @njit(cache=True)
-def _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period, A, a):
+def _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts, period, A, a):
     """The pairs (i, j > i) of sweep 2: m_j T_ij . grad_i W_ij to a_i, the opposite m_i
     T_ij . grad_i W_ij to a_j (T_ij symmetric in i, j; grad_j W_ji = -grad_i W_ij)."""
-    alpha, beta, eta, as_n, norm, inv_h, gnorm, art, inv_wdx, r2s = _pair_constants(num, h,
-                                                                                   kernel)
+    alpha, beta, eta, as_n, norm, inv_h, gnorm, art, inv_wdx, r2s = consts
     a00, a11, a22 = A[i, 0], A[i, 1], A[i, 2]
     a01, a02, a12 = A[i, 3], A[i, 4], A[i, 5]
     r00, r01, r02 = R[i, 0, 0], R[i, 0, 1], R[i, 0, 2]
@@ -256,10 +255,11 @@ def forces(offsets, nbr, slabs, x, v, m, rho, cs, s, p, R, av, h, kernel, num, p
         A[i, 4] = s[i, 0, 2] * irho2
         A[i, 5] = s[i, 1, 2] * irho2
         a[i, 0] = a[i, 1] = a[i, 2] = 0.0
+    consts = _pair_constants(num, h, kernel)
     nslab = slabs.shape[0] - 1
     for phase in range(2):
         for k in prange((nslab - phase + 1) // 2):
             sl = 2 * k + phase
             for i in range(slabs[sl], slabs[sl + 1]):
-                _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, num, period,
-                           A, a)
+                _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts,
+                           period, A, a)

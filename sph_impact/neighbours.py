@@ -120,9 +120,11 @@ def sorted_lists(x, cell, r2max, reach, origin, period, slabs_wanted):
     n = x.shape[0]
     # axes by role: [fast, middle, slow]; the slow one (the layers) is the longest
     # non-periodic axis, the fast one (contiguous runs of cells) the longest of the others
-    ext = np.zeros(3)
+    xmin = np.empty(3)
+    ext = np.empty(3)
     for d in range(3):
-        ext[d] = period[d] if period[d] > 0.0 else x[:, d].max() - x[:, d].min()
+        xmin[d] = x[:, d].min()
+        ext[d] = period[d] if period[d] > 0.0 else x[:, d].max() - xmin[d]
     axes = np.empty(3, np.int64)
     slow = -1
     for d in range(3):
@@ -145,8 +147,8 @@ def sorted_lists(x, cell, r2max, reach, origin, period, slabs_wanted):
             dims[k] = max(int(period[d] / cell), 1)
             size[k] = period[d] / dims[k]
         else:
-            lo[k] = x[:, d].min()
-            dims[k] = int((x[:, d].max() - lo[k]) / cell) + 1
+            lo[k] = xmin[d]
+            dims[k] = int(ext[d] / cell) + 1
             size[k] = cell
     ncell = dims[0] * dims[1] * dims[2]
     key = np.empty(n, np.int64)
