@@ -52,28 +52,41 @@ def sym_eig(a):
     """Eigenvalues and eigenvectors (columns) of a symmetric 3 x 3 matrix, cyclic Jacobi.
 
     Converges quadratically; stops when the off-diagonal part is below 1e-15 of the norm.
+    Each rotation updates only the entries it changes (Numerical Recipes' form: a_pp -= t a_pq,
+    a_qq += t a_pq, a_pq = 0, the third row and column rotated), and the only arrays made are
+    the two returned plus the working copy: at FE quadrature points and SPH particles this
+    runs once per point and step, where temporaries cost more than the arithmetic.
     """
-    m = 0.5 * (a + a.T)
+    m = np.empty((3, 3))
+    scale2 = 0.0
+    for i in range(3):
+        for j in range(3):
+            m[i, j] = 0.5 * (a[i, j] + a[j, i])
+            scale2 += m[i, j] * m[i, j]
     v = np.eye(3)
-    scale = np.sqrt(np.sum(m * m))
+    tol2 = 1e-30 * scale2  # (1e-15 * scale)^2
     for _ in range(30):
-        off = m[0, 1] ** 2 + m[0, 2] ** 2 + m[1, 2] ** 2
-        if off <= (1e-15 * scale) ** 2:
+        if m[0, 1] ** 2 + m[0, 2] ** 2 + m[1, 2] ** 2 <= tol2:
             break
-        for p, q in ((0, 1), (0, 2), (1, 2)):
-            if m[p, q] == 0.0:
+        for p, q, r in ((0, 1, 2), (0, 2, 1), (1, 2, 0)):
+            apq = m[p, q]
+            if apq == 0.0:
                 continue
-            theta = (m[q, q] - m[p, p]) / (2.0 * m[p, q])
-            t = np.sign(theta) / (abs(theta) + np.sqrt(theta * theta + 1.0)) if theta != 0 else 1.0
+            theta = (m[q, q] - m[p, p]) / (2.0 * apq)
+            t = (np.sign(theta) / (abs(theta) + np.sqrt(theta * theta + 1.0)) if theta != 0.0
+                 else 1.0)
             c = 1.0 / np.sqrt(t * t + 1.0)
             s = t * c
-            for k in range(3):  # m <- J^T m J, columns then rows
-                mkp, mkq = m[k, p], m[k, q]
-                m[k, p], m[k, q] = c * mkp - s * mkq, s * mkp + c * mkq
-            for k in range(3):
-                mpk, mqk = m[p, k], m[q, k]
-                m[p, k], m[q, k] = c * mpk - s * mqk, s * mpk + c * mqk
+            m[p, p] -= t * apq
+            m[q, q] += t * apq
+            m[p, q] = m[q, p] = 0.0
+            arp, arq = m[r, p], m[r, q]
+            m[r, p] = m[p, r] = c * arp - s * arq
+            m[r, q] = m[q, r] = s * arp + c * arq
             for k in range(3):
                 vkp, vkq = v[k, p], v[k, q]
                 v[k, p], v[k, q] = c * vkp - s * vkq, s * vkp + c * vkq
-    return np.array([m[0, 0], m[1, 1], m[2, 2]]), v
+    lam = np.empty(3)
+    for i in range(3):
+        lam[i] = m[i, i]
+    return lam, v

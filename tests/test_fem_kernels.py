@@ -22,6 +22,17 @@ def test_jacobi_eigensolver_matches_lapack() -> None:
         np.testing.assert_allclose(vecs @ np.diag(lam) @ vecs.T, a, atol=1e-13 * np.abs(a).max())
 
 
+@pytest.mark.parametrize("lam", [(2.0, 2.0, 2.0), (1.0, 1.0 + 1e-9, 3.0), (-1.0, 0.5, 0.5)])
+def test_jacobi_eigensolver_on_repeated_eigenvalues(lam) -> None:
+    # the FE point at rest (b = I) and the SPH stress in uniaxial states have repeated ones
+    q, _ = np.linalg.qr(np.random.default_rng(7).standard_normal((3, 3)))
+    a = q @ np.diag(lam) @ q.T
+    got, vecs = linalg3.sym_eig(a)
+    np.testing.assert_allclose(np.sort(got), np.sort(lam), rtol=0, atol=1e-14 * max(map(abs, lam)))
+    np.testing.assert_allclose(vecs.T @ vecs, np.eye(3), atol=1e-14)
+    np.testing.assert_allclose(vecs @ np.diag(got) @ vecs.T, a, atol=1e-14 * np.abs(a).max())
+
+
 def test_det_and_inverse() -> None:
     a = np.array([[2.0, 0.3, -0.1], [0.2, 1.5, 0.4], [0.0, -0.3, 0.9]])
     assert linalg3.det(a) == pytest.approx(np.linalg.det(a), rel=1e-14)
