@@ -62,6 +62,16 @@ def _art_power(ratio, n):
 
 
 @njit(cache=True)
+def _in_tension(R, i):
+    """Whether particle i carries artificial stress (R_i != 0: a tensile principal stress).
+    Most particles do not, and a pair with R_i = R_j = 0 adds exactly zero to sweep 2's
+    artificial stress, so its pair loop skips them (bit-identical results; sweep 2 -7 % on
+    the bench case, session 10). Sweep 1 gained nothing from the same test and has none."""
+    return (R[i, 0, 0] != 0.0 or R[i, 1, 1] != 0.0 or R[i, 2, 2] != 0.0
+            or R[i, 0, 1] != 0.0 or R[i, 0, 2] != 0.0 or R[i, 1, 2] != 0.0)
+
+
+@njit(cache=True)
 def _pair_constants(num, h, kernel):
     """What both pair loops need from the numerics: the viscosity's alpha, beta, eta; the
     artificial stress's exponent, whether it is on and 1 / W(dx); the kernel's norm, 1 / h,
@@ -185,7 +195,8 @@ def rates(offsets, nbr, slabs, x, v, m, rho, cs, R, av, h, kernel, num, period, 
 
 
 @njit(cache=True)
-def _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts, period, A, a):
+def _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, tense, av, h, kernel, consts, period, A,
+               a):
     """The pairs (i, j > i) of sweep 2: m_j T_ij . grad_i W_ij to a_i, the opposite m_i
     T_ij . grad_i W_ij to a_j (T_ij symmetric in i, j; grad_j W_ji = -grad_i W_ij)."""
     alpha, beta, eta, as_n, norm, inv_h, gnorm, art, inv_wdx, r2s = consts
@@ -196,6 +207,7 @@ def _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts, peri
     xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
     vi0, vi1, vi2 = v[i, 0], v[i, 1], v[i, 2]
     mi, rhoi, ci, avi = m[i], rho[i], cs[i], av[i]
+    art_i = art and tense[i]
     f0 = f1 = f2 = 0.0
     for k in range(offsets[i], offsets[i + 1]):
         j = nbr[k]
@@ -215,7 +227,7 @@ def _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts, peri
         t01 = a01 + A[j, 3]
         t02 = a02 + A[j, 4]
         t12 = a12 + A[j, 5]
-        if art:
+        if art_i or art and tense[j]:
             fn = _art_power(norm * f * inv_wdx, as_n)
             t00 += fn * (r00 + R[j, 0, 0])
             t11 += fn * (r11 + R[j, 1, 1])
@@ -243,10 +255,13 @@ def forces(offsets, nbr, slabs, x, v, m, rho, cs, s, p, R, av, h, kernel, num, p
     """Sweep 2: acceleration from stress, artificial stress and viscosity into a.
 
     A (n, >= 6) is scratch for sigma / rho^2 (xx, yy, zz, xy, xz, yz in its first six
-    columns), filled first so that the pair loop does no division per neighbour. Slabs as
-    in rates."""
+    columns), filled first so that the pair loop does no division per neighbour, with the
+    particles that carry artificial stress flagged (:func:`_in_tension`). Slabs as in
+    rates."""
     n = x.shape[0]
+    tense = np.empty(n, np.bool_)
     for i in prange(n):
+        tense[i] = _in_tension(R, i)
         irho2 = 1.0 / (rho[i] * rho[i])
         A[i, 0] = (s[i, 0, 0] - p[i]) * irho2
         A[i, 1] = (s[i, 1, 1] - p[i]) * irho2
@@ -261,5 +276,5 @@ def forces(offsets, nbr, slabs, x, v, m, rho, cs, s, p, R, av, h, kernel, num, p
         for k in prange((nslab - phase + 1) // 2):
             sl = 2 * k + phase
             for i in range(slabs[sl], slabs[sl + 1]):
-                _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts,
+                _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, tense, av, h, kernel, consts,
                            period, A, a)
