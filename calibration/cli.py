@@ -369,7 +369,8 @@ def cmd_impact(args: argparse.Namespace) -> int:
 def cmd_taylor(args: argparse.Namespace) -> int:
     import sph_impact  # noqa: PLC0415
 
-    case = sph_impact.taylor_case(args.velocity_m_s, args.spacing_mm)
+    friction = {} if args.wall_friction is None else {"friction": args.wall_friction}
+    case = sph_impact.taylor_case(args.velocity_m_s, args.spacing_mm, **friction)
     return _run_sph(case, Path(args.out), not args.quiet, False)
 
 
@@ -561,6 +562,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("taylor", help="SPH copper Taylor bar on a rigid wall (validation)")
     p.add_argument("--velocity-m-s", type=float, required=True)
     p.add_argument("--spacing-mm", type=float, default=None)
+    p.add_argument("--wall-friction", type=float, default=None,
+                   help="Coulomb coefficient between bar and wall (default: "
+                        "sph_impact.case.TAYLOR_WALL_FRICTION, 0.3; 0: frictionless)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--out", required=True)
     p.set_defaults(func=cmd_taylor)

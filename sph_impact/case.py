@@ -338,13 +338,22 @@ def paper_test_case(velocity_km_s: float, thickness_mm: float, projectile_diamet
 # example (alpha = beta = 0.5) and no artificial stress. With the impact settings (alpha = 1,
 # beta = 2, eps = 0.3) the bar comes out 3-4 % longer and its foot 8-10 % narrower.
 TAYLOR_NUMERICS = Numerics(av_alpha=0.5, av_beta=0.5, artificial_stress_eps=0.0)
+# The bar meets the anvil with the code's one contact law, Coulomb friction 0.3 (the case
+# files' default for rigid surfaces, the paper's §2.5 value): the experiments fired dry copper
+# at a hardened steel anvil, and a frictionless wall lets the lip slide out freely (its foot
+# grew with resolution, +18 % at D/16). Decided in session 11 on those grounds; it moves the
+# foot to within 8 % and the length 0.6-1.8 points further off at D/16 (docs/sph.md, Taylor bar).
+TAYLOR_WALL_FRICTION = 0.3
 
 
 def taylor_case(velocity_m_s: float, spacing_mm: float | None = None,
-                end_us: float = 80.0, friction: float = 0.0) -> ImpactCase:
-    """The copper Taylor bar of validation.md §C on a rigid, frictionless wall at z = 0."""
+                end_us: float = 80.0, friction: float = TAYLOR_WALL_FRICTION) -> ImpactCase:
+    """The copper Taylor bar of validation.md §C on a rigid wall at z = 0 with Coulomb
+    friction `friction` (0: frictionless)."""
     src = f"taylor bar v={velocity_m_s} m/s"
     v = _positive(velocity_m_s, src, "velocity_m_s")
+    if not isinstance(friction, int | float) or isinstance(friction, bool) or not friction >= 0:
+        _fail(src, "wall_friction", "a number >= 0", friction)
     dx = _positive(spacing_mm if spacing_mm is not None else TAYLOR_D0_MM / 16.0, src,
                    "spacing_mm")
     dx = TAYLOR_L0_MM / round(TAYLOR_L0_MM / dx)  # a whole number of layers along the bar
@@ -353,5 +362,5 @@ def taylor_case(velocity_m_s: float, spacing_mm: float | None = None,
                temperature_K=295.0, diameter_m=TAYLOR_D0_MM * MM, length_m=TAYLOR_L0_MM * MM)
     return ImpactCase(name=f"taylor_{v:g}", spacing_m=dx * MM, end_time_s=end_us * US,
                       bodies=(bar,), walls=(Wall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)),),
-                      friction=friction, analysis="taylor", numerics=TAYLOR_NUMERICS,
+                      friction=float(friction), analysis="taylor", numerics=TAYLOR_NUMERICS,
                       source=src)

@@ -31,6 +31,8 @@ def test_impact_test1_at_coarse_spacing_writes_result_and_figures(tmp_path) -> N
     (["impact", "--out", "o"], "expected exactly one of --test N or --case FILE"),
     (["impact", "--case", "missing.toml", "--out", "o"], "missing.toml: file not found"),
     (["taylor", "--velocity-m-s", "-5", "--out", "o"], "velocity_m_s"),
+    (["taylor", "--velocity-m-s", "130", "--wall-friction", "-0.1", "--out", "o"],
+     "wall_friction: expected a number >= 0, got -0.1"),
 ])
 def test_bad_impact_options_exit_2_with_one_line(tmp_path, args, message) -> None:
     out = run_cli(*args, cwd=tmp_path)

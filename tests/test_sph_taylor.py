@@ -2,13 +2,13 @@
 experiments (Johnson & Cook 1983 constants; data of the HighRateExptData collection).
 
 CI runs the bar at D/8 (8 particles across, ~1400 particles); docs/sph.md gives D/12 and
-D/16 too. Measured at D/8 (frictionless wall; since session 8 the length is the bar's own
-extent and the foot's surface offset is the one of the bar as built, docs/sph.md): 190 m/s
-Lf +5.9 %, foot +0.3 %; 130 m/s Lf +4.7 %, foot +13 %. The brief's 3 % on Lf is NOT met at
-any speed (the bias stays +5 % from D/8 to D/16) and its 8 % on the foot only at 190 m/s:
-the tolerances below are the present accuracy plus a margin, a guard against regressions,
-not the targets. The impact viscosity (alpha = 1, beta = 2, eps = 0.3) moves Lf by +3 % and
-the foot by -14 % at 190 m/s, beyond them.
+D/16 (the default) too. Since session 11 the wall has Coulomb friction 0.3, the contact law
+of every other rigid surface (sph_impact.case.TAYLOR_WALL_FRICTION says why). Measured at D/8
+(session 11): 130 m/s Lf +5.1 %, foot +1.7 %; 146 m/s +5.4 %, -1.5 %; 190 m/s +7.0 %,
+-10.0 %; at D/16 the foot is -5.6 to +2.1 %, within the brief's 8 %, and Lf +5.5 to +7.2 %,
+outside its 3 % (the model's own bias, docs/sph.md). The tolerances below are the present
+accuracy at D/8 plus a margin, a guard against regressions, not the targets. The frictionless
+wall gives a foot of +13 % at 130 m/s (D/8), beyond its guard.
 """
 
 import pytest
@@ -16,7 +16,7 @@ import pytest
 from sph_impact import run_case, taylor_case
 
 EXPERIMENT = {190.0: (16.21, 13.56), 130.0: (19.56, 9.91)}  # Lf, foot diameter [mm]
-FOOT_TOLERANCE = {190.0: 0.08, 130.0: 0.16}  # measured +0.3 % and +13 %
+FOOT_TOLERANCE = {190.0: 0.13, 130.0: 0.05}  # measured -10.0 % and +1.7 %
 SPACING_MM = 7.62 / 8
 
 
@@ -32,7 +32,7 @@ def test_taylor_bar_final_length_and_foot_vs_experiment(bars, velocity: float) -
     r = bars[velocity]
     lf, foot = EXPERIMENT[velocity]
     assert r["initial_length_mm"] == pytest.approx(25.4, abs=1e-9)
-    assert r["final_length_mm"] == pytest.approx(lf, rel=0.08)  # measured +4.7-5.9 %
+    assert r["final_length_mm"] == pytest.approx(lf, rel=0.08)  # measured +5.1-7.0 %
     assert r["foot_diameter_mm"] == pytest.approx(foot, rel=FOOT_TOLERANCE[velocity])
     assert r["bar_velocity_m_s"] > -1.0  # the bar has stopped (or rebounds): deformation over
     assert abs(r["energy"]["balance_error_percent"]) < 0.5
