@@ -118,6 +118,12 @@ def _positive(value: object, source: str, key: str) -> float:
     return float(value)
 
 
+def _nonnegative(value: object, source: str, key: str) -> float:
+    if not isinstance(value, int | float) or isinstance(value, bool) or not value >= 0:
+        _fail(source, key, "a number >= 0", value)
+    return float(value)
+
+
 def _vector(value: object, source: str, key: str) -> tuple[float, float, float]:
     if (not isinstance(value, list) or len(value) != 3
             or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)):
@@ -255,9 +261,7 @@ def from_dict(doc: dict, source: str, base: Path | None = None) -> ImpactCase:
         walls.append(Wall(tuple(MM * c for c in _vector(wdoc["point_mm"], source,
                                                           f"wall[{k}].point_mm")),
                           tuple(c / norm for c in normal)))
-    friction = doc.get("friction", 0.3)
-    if not isinstance(friction, int | float) or isinstance(friction, bool) or friction < 0:
-        _fail(source, "friction", "a number >= 0", friction)
+    friction = _nonnegative(doc.get("friction", 0.3), source, "friction")
     analysis = doc.get("analysis", "impact")
     if analysis not in ANALYSES:
         _fail(source, "analysis", f"one of {ANALYSES}", analysis)
@@ -278,7 +282,7 @@ def from_dict(doc: dict, source: str, base: Path | None = None) -> ImpactCase:
         name=str(doc.get("name", Path(source).stem)),
         spacing_m=MM * _positive(doc["spacing_mm"], source, "spacing_mm"),
         end_time_s=US * _positive(doc["end_time_us"], source, "end_time_us"),
-        bodies=bodies, walls=tuple(walls), friction=float(friction), analysis=analysis,
+        bodies=bodies, walls=tuple(walls), friction=friction, analysis=analysis,
         numerics=_numerics(doc.get("numerics", {}), source), source=source)
 
 
@@ -352,8 +356,7 @@ def taylor_case(velocity_m_s: float, spacing_mm: float | None = None,
     friction `friction` (0: frictionless)."""
     src = f"taylor bar v={velocity_m_s} m/s"
     v = _positive(velocity_m_s, src, "velocity_m_s")
-    if not isinstance(friction, int | float) or isinstance(friction, bool) or not friction >= 0:
-        _fail(src, "wall_friction", "a number >= 0", friction)
+    mu = _nonnegative(friction, src, "wall_friction")
     dx = _positive(spacing_mm if spacing_mm is not None else TAYLOR_D0_MM / 16.0, src,
                    "spacing_mm")
     dx = TAYLOR_L0_MM / round(TAYLOR_L0_MM / dx)  # a whole number of layers along the bar
@@ -362,5 +365,5 @@ def taylor_case(velocity_m_s: float, spacing_mm: float | None = None,
                temperature_K=295.0, diameter_m=TAYLOR_D0_MM * MM, length_m=TAYLOR_L0_MM * MM)
     return ImpactCase(name=f"taylor_{v:g}", spacing_m=dx * MM, end_time_s=end_us * US,
                       bodies=(bar,), walls=(Wall((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)),),
-                      friction=float(friction), analysis="taylor", numerics=TAYLOR_NUMERICS,
+                      friction=mu, analysis="taylor", numerics=TAYLOR_NUMERICS,
                       source=src)

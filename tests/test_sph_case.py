@@ -59,6 +59,8 @@ def test_case_file_builds_the_bodies_it_describes(tmp_path) -> None:
     (("diameter_mm = 1.5\n", ""), "body[1].diameter_mm"),
     (("end_time_us = 2.0", "end_time_us = 2.0\nspeed = 3"), "speed"),
     (('encastre = "edges"', 'encastre = "all"'), "body[0].encastre"),
+    (("friction = 0.3", "friction = -0.3"), "friction"),
+    (("friction = 0.3", "friction = nan"), "friction"),
 ])
 def test_case_file_error_names_file_and_key(tmp_path, edit, key) -> None:
     path = tmp_path / "bad.toml"
