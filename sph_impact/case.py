@@ -82,6 +82,9 @@ class Wall:
     normal: tuple[float, float, float]
 
 
+CONTACT_FRICTION = 0.3  # Coulomb coefficient against rigid surfaces (paper §2.5)
+
+
 @dataclass(frozen=True)
 class ImpactCase:
     name: str
@@ -89,7 +92,7 @@ class ImpactCase:
     end_time_s: float
     bodies: tuple[Body, ...]
     walls: tuple[Wall, ...] = ()
-    friction: float = 0.3
+    friction: float = CONTACT_FRICTION
     analysis: str = "impact"
     numerics: Numerics = field(default_factory=Numerics)
     periodic_m: tuple[tuple[float, float] | None, ...] = (None, None, None)  # [lo, hi) per axis
@@ -261,7 +264,7 @@ def from_dict(doc: dict, source: str, base: Path | None = None) -> ImpactCase:
         walls.append(Wall(tuple(MM * c for c in _vector(wdoc["point_mm"], source,
                                                           f"wall[{k}].point_mm")),
                           tuple(c / norm for c in normal)))
-    friction = _nonnegative(doc.get("friction", 0.3), source, "friction")
+    friction = _nonnegative(doc.get("friction", CONTACT_FRICTION), source, "friction")
     analysis = doc.get("analysis", "impact")
     if analysis not in ANALYSES:
         _fail(source, "analysis", f"one of {ANALYSES}", analysis)
@@ -313,7 +316,7 @@ def paper_test_case(velocity_km_s: float, thickness_mm: float, projectile_diamet
                     spacing_mm: float | None = None, end_us: float | None = None,
                     plate_mm: float = PLATE_MM, material: str = "table7",
                     projectile_material: str = "al2024_t351", rigid_projectile: bool = True,
-                    friction: float = 0.3, name: str | None = None) -> ImpactCase:
+                    friction: float = CONTACT_FRICTION, name: str | None = None) -> ImpactCase:
     """The paper's model of an impact test (§2.5): a plate with encastre edges at 23 °C hit
     at normal incidence by an aluminium sphere, rigid and constrained to the plate normal
     (or deformable). The plate lies in z in [-t, 0]; the shot travels along -z."""
@@ -342,12 +345,12 @@ def paper_test_case(velocity_km_s: float, thickness_mm: float, projectile_diamet
 # example (alpha = beta = 0.5) and no artificial stress. With the impact settings (alpha = 1,
 # beta = 2, eps = 0.3) the bar comes out 3-4 % longer and its foot 8-10 % narrower.
 TAYLOR_NUMERICS = Numerics(av_alpha=0.5, av_beta=0.5, artificial_stress_eps=0.0)
-# The bar meets the anvil with the code's one contact law, Coulomb friction 0.3 (the case
-# files' default for rigid surfaces, the paper's §2.5 value): the experiments fired dry copper
+# The bar meets the anvil with the code's one contact law, CONTACT_FRICTION (the case files'
+# default for rigid surfaces, the paper's §2.5 value): the experiments fired dry copper
 # at a hardened steel anvil, and a frictionless wall lets the lip slide out freely (its foot
 # grew with resolution, +18 % at D/16). Decided in session 11 on those grounds; it moves the
 # foot to within 8 % and the length 0.6-1.8 points further off at D/16 (docs/sph.md, Taylor bar).
-TAYLOR_WALL_FRICTION = 0.3
+TAYLOR_WALL_FRICTION = CONTACT_FRICTION
 
 
 def taylor_case(velocity_m_s: float, spacing_mm: float | None = None,

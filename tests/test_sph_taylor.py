@@ -16,7 +16,7 @@ import pytest
 from sph_impact import run_case, taylor_case
 
 EXPERIMENT = {190.0: (16.21, 13.56), 130.0: (19.56, 9.91)}  # Lf, foot diameter [mm]
-FOOT_TOLERANCE = {190.0: 0.13, 130.0: 0.05}  # measured -10.0 % and +1.7 %
+FOOT_TOLERANCE = {190.0: 0.12, 130.0: 0.04}  # measured -10.0 % and +1.7 %
 SPACING_MM = 7.62 / 8
 
 
