@@ -2,16 +2,21 @@
 
 With grad_i W_ij = dW/dr (x_i - x_j)/r and V_j = m_j / rho_j:
 
-sweep 1, at x^{n+1/2} with v^{n+1/2} (corrected gradient, Randles & Libersky 1996; Bonet &
-Lok 1999, here with mass weights so one sum serves continuity, energy and gradient):
+sweep 1, at x^{n+1/2} with v^{n+1/2}:
     G_i   = sum_j m_j (v_j - v_i) (x) grad_i W_ij           (continuity: drho_i/dt = -tr G_i)
-    B_i   = sum_j m_j (x_j - x_i) (x) grad_i W_ij           (= rho_i I for a full, even support)
-    L_i   = G_i B_i^-1                                      (exact for any linear velocity)
+    L_i   = G_i / rho_i                                     (velocity gradient)
     q_i   = 1/2 sum_j m_j Pi_ij v_ij . grad_i W_ij           (viscous heating per mass)
     a_s,i = sum_j m_j f_ij^n (v_j - v_i) . R_i grad_i W_ij    (work of the artificial stress)
   The energy equation de_i/dt = sigma_i : G_i / rho_i^2 + q_i + a_s,i is the exact partner of
-  the momentum equation below (their sum conserves energy pair by pair); L_i only drives the
-  constitutive update, where first-order accuracy at free surfaces matters more.
+  the momentum equation below (their sum conserves energy pair by pair), and the
+  constitutive update sees the same gradient, so the plastic work is part of the work the
+  forces did.
+  Why not the corrected gradient L = G B^-1, B_i = sum_j m_j (x_j - x_i) (x) grad_i W_ij
+  (Randles & Libersky 1996; used here until session 12): in the constitutive update alone it
+  made the plastic work exceed all the work the forces had done (101 J in a Taylor bar that
+  took 88 J, D/8 at 130 m/s), so beta times it heated the material beyond its energy; in the
+  momentum equation too (Bonet & Lok 1999, consistent again) test 1 ran away at 0.25 mm
+  (docs/sph.md, "Gradient").
 
 sweep 2, at x^{n+1} with sigma^{n+1}:
     dv_i/dt = sum_j m_j (sigma_i/rho_i^2 + sigma_j/rho_j^2 + f_ij^n (R_i + R_j) - Pi_ij I)
@@ -24,32 +29,10 @@ both particles, in slabs that no two threads write at once (no atomics).
 import numpy as np
 from numba import njit, prange
 
-from material import linalg3
 from sph_impact import numerics as nm
 from sph_impact.kernels import SUPPORT, shape, sigma
 from sph_impact.neighbours import wrap
 from sph_impact.viscosity import monaghan_pi
-
-# B is inverted when its determinant is at least this fraction of (tr B / 3)^3 (1 for an even
-# support; a corner of a block has ~0.9, a particle with neighbours on a sheet or line ~0)
-_B_SHAPE_MIN = 0.05
-
-
-@njit(cache=True)
-def _times_inverse(out, Q, B, rho):
-    """out = Q B^-1 (no LAPACK call per particle); Q / rho, the uncorrected gradient, when B
-    is nearly singular (a particle with a few neighbours on a sheet or a line)."""
-    det = linalg3.det(B)
-    tr = (B[0, 0] + B[1, 1] + B[2, 2]) / 3.0
-    if not (tr > 0.01 * rho and det > _B_SHAPE_MIN * tr * tr * tr):
-        for a in range(3):
-            for b in range(3):
-                out[a, b] = Q[a, b] / rho
-        return
-    inv = linalg3.inv(B)
-    for a in range(3):
-        for b in range(3):
-            out[a, b] = Q[a, 0] * inv[0, b] + Q[a, 1] * inv[1, b] + Q[a, 2] * inv[2, b]
 
 
 @njit(cache=True)
@@ -103,15 +86,6 @@ def _add_outer(M, w, a, b):
 
 
 @njit(cache=True)
-def _add_sym_outer(M, w, a):
-    """The upper triangle of M += w a (x) a."""
-    for p in range(3):
-        wa = w * a[p]
-        for q in range(p, 3):
-            M[p, q] += wa * a[q]
-
-
-@njit(cache=True)
 def _form(S, a, b):
     """a . S b for a symmetric 3 x 3 S (its upper triangle) and 3-tuples a, b."""
     return (a[0] * (S[0, 0] * b[0] + S[0, 1] * b[1] + S[0, 2] * b[2])
@@ -120,11 +94,11 @@ def _form(S, a, b):
 
 
 @njit(cache=True)
-def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts, period, B, G,
-              heat, work_as, mu_max):
+def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts, period, G, heat,
+              work_as, mu_max):
     """The pairs (i, j > i) of sweep 1: each term once, added to i and to j (the terms are
-    symmetric in i, j: m_j (x_j - x_i) (x) grad_i W_ij to B_i is m_i times the same tensor to
-    B_j, and likewise for G, q and a_s, with R_j in j's)."""
+    symmetric in i, j: m_j (v_j - v_i) (x) grad_i W_ij to G_i is m_i times the same tensor to
+    G_j, and likewise for q and a_s, with R_j in j's)."""
     alpha, beta, eta, as_n, norm, inv_h, gnorm, art, inv_wdx, r2s = consts
     q = 0.0
     was = 0.0
@@ -143,10 +117,7 @@ def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts, perio
         fac = -gnorm * df / r  # grad_i W = fac * (x_j - x_i)
         g0, g1, g2 = fac * d0, fac * d1, fac * d2
         u0, u1, u2 = v[j, 0] - vi0, v[j, 1] - vi1, v[j, 2] - vi2
-        # the pair's d (x) grad W (symmetric) and u (x) grad W, to i with m_j, to j with m_i;
-        # B's lower triangle is filled in at the end
-        _add_sym_outer(B[i], mj * fac, (d0, d1, d2))
-        _add_sym_outer(B[j], mi * fac, (d0, d1, d2))
+        # the pair's u (x) grad W, to i with m_j, to j with m_i
         _add_outer(G[i], mj, (u0, u1, u2), (g0, g1, g2))
         _add_outer(G[j], mi, (u0, u1, u2), (g0, g1, g2))
         vdotx = u0 * d0 + u1 * d1 + u2 * d2  # = v_ij . x_ij
@@ -171,8 +142,7 @@ def rates(offsets, nbr, slabs, x, v, m, rho, cs, R, av, h, kernel, num, period, 
           work_as, mu_max):
     """Sweep 1: fills L, G, heat, work_as and mu_max (the largest |mu_ij|, for the time step).
 
-    B (symmetric, its upper triangle) is summed in L's memory and replaced by L = G B^-1 at
-    the end. The pairs of the even slabs first, then those of the odd ones (neighbours.py):
+    The pairs of the even slabs first, then those of the odd ones (neighbours.py):
     each slab's thread writes only its own slab and the next."""
     n = x.shape[0]
     for i in prange(n):
@@ -188,11 +158,12 @@ def rates(offsets, nbr, slabs, x, v, m, rho, cs, R, av, h, kernel, num, period, 
             s = 2 * k + phase
             for i in range(slabs[s], slabs[s + 1]):
                 _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, av, h, kernel, consts, period,
-                          L, G, heat, work_as, mu_max)
-    for i in prange(n):  # in place: _times_inverse reads all of B before it writes out
-        Bi = L[i]
-        Bi[1, 0], Bi[2, 0], Bi[2, 1] = Bi[0, 1], Bi[0, 2], Bi[1, 2]
-        _times_inverse(Bi, G[i], Bi, rho[i])
+                          G, heat, work_as, mu_max)
+    for i in prange(n):
+        irho = 1.0 / rho[i]
+        for a in range(3):
+            for b in range(3):
+                L[i, a, b] = G[i, a, b] * irho
 
 
 @njit(cache=True)

@@ -100,7 +100,6 @@ def _dense_sweeps(st):
         return out
 
     G = total(u[:, :, None] * mg[:, None, :])
-    B = total(d[:, :, None] * mg[:, None, :])
     heat = total(-0.5 * pi * np.sum(u * mg, axis=1))
     work_as = total(fn * np.einsum("pa,pab,pb->p", u, st.R[i], mg))
     mu_max = np.zeros(st.n)
@@ -109,7 +108,7 @@ def _dense_sweeps(st):
     A = sigma / st.rho[:, None, None] ** 2
     T = A[i] + A[j] + fn[:, None, None] * (st.R[i] + st.R[j]) - pi[:, None, None] * np.eye(3)
     a = total(np.einsum("pab,pb->pa", T, mg))
-    return G, B, heat, work_as, mu_max, a
+    return G, heat, work_as, mu_max, a
 
 
 def test_sweeps_over_half_lists_equal_the_sums_over_every_pair() -> None:
@@ -117,7 +116,7 @@ def test_sweeps_over_half_lists_equal_the_sums_over_every_pair() -> None:
     more): the result is the plain sum over all ordered pairs, to round-off."""
     st = _blob(3, spacing_m=0.4e-3)
     assert len(st.scratch["slabs"]) - 1 >= 4  # the blob has slabs to run in parallel
-    G, B, heat, work_as, mu_max, a = _dense_sweeps(st)
+    G, heat, work_as, mu_max, a = _dense_sweeps(st)
     velocity_gradient(st)
     sc = st.scratch
 
@@ -125,7 +124,7 @@ def test_sweeps_over_half_lists_equal_the_sums_over_every_pair() -> None:
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
 
     close(sc["G"], G)
-    close(sc["L"], np.einsum("nab,nbc->nac", G, np.linalg.inv(B)))  # every B well-shaped
+    close(sc["L"], G / st.rho[:, None, None])
     close(sc["heat"], heat)
     close(sc["work_as"], work_as)
     close(st.mu_max, mu_max)
@@ -134,16 +133,24 @@ def test_sweeps_over_half_lists_equal_the_sums_over_every_pair() -> None:
     close(st.a, a)
 
 
-def test_corrected_velocity_gradient_is_exact_for_linear_fields() -> None:
-    st = _blob(2)
+def test_velocity_gradient_of_a_linear_field_in_the_bulk() -> None:
+    """L = G / rho, the plain SPH gradient: on the even lattice, away from the surfaces, a
+    linear field's gradient to within the kernel's lattice quadrature error (0.7 % at
+    h = 1.3 dx, test_sph_kernels); a wrong sign or mass weighting is 100 %."""
+    al = resolve_material("al2024_t351", None, "test", "material")
+    size = np.array([8e-3, 8e-3, 8e-3])
+    case = ImpactCase("block", 0.5e-3, 1e-6, (Body("b", "box", al, size_m=tuple(size)),),
+                      analysis="none")
+    st = build_state(case)
+    initialize(st)
     L0 = np.array([[0.3, -1.2, 0.5], [2.0, 0.1, -0.7], [0.4, 0.9, -0.2]]) * 1e4
     st.v = st.x @ L0.T + [3.0, -1.0, 2.0]
     velocity_gradient(st)
     L = st.scratch["L"]
-    B_ok = np.ones(st.n, bool)  # every particle of a block has a well-posed correction
-    # exact up to round-off; the uncorrected gradient is ~40 % off at the corners
-    np.testing.assert_allclose(L[B_ok], np.broadcast_to(L0, L[B_ok].shape), rtol=0,
-                               atol=1e-9 * np.abs(L0).max())
+    bulk = np.all(np.abs(st.x) < 0.5 * size - 2.0 * st.h, axis=1)
+    assert bulk.sum() > 50
+    np.testing.assert_allclose(L[bulk], np.broadcast_to(L0, L[bulk].shape), rtol=0,
+                               atol=0.01 * np.abs(L0).max())
 
 
 def _collision_case(spacing_mm: float) -> ImpactCase:

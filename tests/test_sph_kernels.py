@@ -1,5 +1,5 @@
-"""Tier 1 (SPH): smoothing kernels against their defining integrals, and the corrected
-velocity gradient against linear fields."""
+"""Tier 1 (SPH): smoothing kernels against their defining integrals and their lattice sums
+(the SPH density and gradient estimates rest on them)."""
 
 import numpy as np
 import pytest

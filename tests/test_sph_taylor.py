@@ -4,11 +4,11 @@ experiments (Johnson & Cook 1983 constants; data of the HighRateExptData collect
 CI runs the bar at D/8 (8 particles across, ~1400 particles); docs/sph.md gives D/12 and
 D/16 (the default) too. Since session 11 the wall has Coulomb friction 0.3, the contact law
 of every other rigid surface (sph_impact.case.TAYLOR_WALL_FRICTION says why). Measured at D/8
-(session 11): 130 m/s Lf +5.1 %, foot +1.7 %; 146 m/s +5.4 %, -1.5 %; 190 m/s +7.0 %,
--10.0 %; at D/16 the foot is -5.6 to +2.1 %, within the brief's 8 %, and Lf +5.5 to +7.2 %,
-outside its 3 % (the model's own bias, docs/sph.md). The tolerances below are the present
-accuracy at D/8 plus a margin, a guard against regressions, not the targets. The frictionless
-wall gives a foot of +13 % at 130 m/s (D/8), beyond its guard.
+(session 12, the plain SPH gradient): 130 m/s Lf +4.2 %, foot +4.5 %; 146 m/s +4.3 %,
++1.6 %; 190 m/s +5.1 %, -4.6 %; at D/16 the foot is -3.1 to +4.7 %, within the brief's 8 %,
+and Lf +5.1 to +6.2 %, outside its 3 % (the model's own bias, docs/sph.md). The tolerances
+below are the present accuracy at D/8 plus a margin, a guard against regressions, not the
+targets. The frictionless wall gives a foot of +15 % at 130 m/s (D/8), beyond its guard.
 """
 
 import pytest
@@ -16,7 +16,7 @@ import pytest
 from sph_impact import run_case, taylor_case
 
 EXPERIMENT = {190.0: (16.21, 13.56), 130.0: (19.56, 9.91)}  # Lf, foot diameter [mm]
-FOOT_TOLERANCE = {190.0: 0.12, 130.0: 0.04}  # measured -10.0 % and +1.7 %
+FOOT_TOLERANCE = {190.0: 0.065, 130.0: 0.065}  # measured -4.6 % and +4.5 %
 SPACING_MM = 7.62 / 8
 
 
@@ -32,10 +32,22 @@ def test_taylor_bar_final_length_and_foot_vs_experiment(bars, velocity: float) -
     r = bars[velocity]
     lf, foot = EXPERIMENT[velocity]
     assert r["initial_length_mm"] == pytest.approx(25.4, abs=1e-9)
-    assert r["final_length_mm"] == pytest.approx(lf, rel=0.08)  # measured +5.1-7.0 %
+    assert r["final_length_mm"] == pytest.approx(lf, rel=0.07)  # measured +4.2-5.1 %
     assert r["foot_diameter_mm"] == pytest.approx(foot, rel=FOOT_TOLERANCE[velocity])
     assert r["bar_velocity_m_s"] > -1.0  # the bar has stopped (or rebounds): deformation over
     assert abs(r["energy"]["balance_error_percent"]) < 0.5
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("velocity", sorted(EXPERIMENT))
+def test_taylor_bar_plastic_work_is_part_of_the_energy_it_took(bars, velocity: float) -> None:
+    """The plastic work cannot exceed the work done on the bar (its kinetic energy less what
+    is left and the friction heat at the wall); the rest is viscous heat and elastic energy.
+    Measured 86 % and 83 % at 130 and 190 m/s; the corrected gradient in the constitutive
+    update alone gave 111.5 % at 130 m/s (session 12, docs/sph.md "Gradient")."""
+    en = bars[velocity]["energy"]
+    taken = en["initial_total_J"] - en["kinetic_J"] - en["friction_heat_J"]
+    assert 0.7 * taken < en["plastic_work_J"] < taken
 
 
 @pytest.mark.slow
