@@ -67,7 +67,9 @@ def test_p_wave_speed_matches_lame_modulus() -> None:
     assert np.max(np.abs(st.eps_p)) == 0.0  # it stayed elastic
     t1, t2 = (_crossing(times, vel[:, k], 0.5 * vp) for k in range(2))
     c = 40 * DX / (t2 - t1)
-    # the brief's 2 %; measured 0.7 %. Pressure alone (no Eq. 4 shear) would be 18 % slow
+    # the brief's 2 %; measured -1.9 % (-0.7 % with the corrected gradient before session
+    # 12: the plain one carries the kernel's 0.7 % lattice error into both the strain rate
+    # and the force). Pressure alone (no Eq. 4 shear) would be 18 % slow
     assert c == pytest.approx(c_p, rel=0.02)
 
 
