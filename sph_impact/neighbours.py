@@ -28,6 +28,10 @@ REACH = 2  # cells per list radius
 # Slabs wanted per build: each phase (even, odd) has ~32, so a thread's share on a few cores
 # is many slabs and the static split of a parallel loop stays balanced.
 SLABS = 64
+# Neighbour indices are unsigned: Numba wraps every signed array index for negative values
+# (a sign test and an add per access, ~15 accesses per pair in each sweep), never an
+# unsigned one.
+NBR_DTYPE = np.uint32
 
 
 @njit(cache=True)
@@ -52,12 +56,11 @@ def _cells_around(c, reach, dim, period):
 
 
 @njit(cache=True)
-def _scan(i, xs, ks, dims, start, r2max, reach, period, out, at):
-    """Count the neighbours j > i of i in the (2 reach + 1)^3 cells around its own; also store
-    them at out[at:] when out is not empty. Periodic axes wrap around."""
+def _scan(i, xs, ks, dims, start, r2max, reach, period, out, at, room):
+    """Count the neighbours j > i of i in the (2 reach + 1)^3 cells around its own, and store
+    the first `room` of them at out[at:]. Periodic axes wrap around."""
     k = ks[i]
     c0, c1, c2 = k % dims[0], (k // dims[0]) % dims[1], k // (dims[0] * dims[1])
-    store = out.shape[0] > 0
     found = 0
     # the stencil's cell ranges (scalars: no arrays allocated per particle and scan)
     lo0, hi0 = _cells_around(c0, reach, dims[0], period[0])
@@ -82,7 +85,7 @@ def _scan(i, xs, ks, dims, start, r2max, reach, period, out, at):
                     d1 = wrap(xs[j, 1] - xi1, p1)
                     d2 = wrap(xs[j, 2] - xi2, p2)
                     if d0 * d0 + d1 * d1 + d2 * d2 < r2max:
-                        if store:
+                        if found < room:
                             out[at + found] = j
                         found += 1
     return found
@@ -108,15 +111,74 @@ def _slabs(start, layer_cells, layers, reach, target):
     return bounds[: count + 1].copy()
 
 
+@njit(cache=True)
+def capacity(entries, n):
+    """Length of a list buffer for `entries` entries of n particles: the rooms of a one-scan
+    build from those counts (+1/16 and 2 a particle, see _lists) with 1/16 to spare."""
+    return entries + (entries >> 3) + 2 * n
+
+
 @njit(cache=True, parallel=True)
-def sorted_lists(x, cell, r2max, reach, origin, period, slabs_wanted):
+def _lists(xs, ks, dims, start, r2max, reach, per, order, hint, buf):
+    """(nbr, offsets, buffer) of the sorted particles xs; nbr is buffer[:offsets[n]], in buf
+    when buf is long enough (the lists' memory is reused from build to build, not allocated
+    anew), else in a new buffer of :func:`capacity`.
+
+    With hint (n,), each particle's count in the last build (in the unsorted order of x),
+    one scan: each particle stores into room for its hint and a margin, the rooms are then
+    closed up in place; a particle that found more than its room is scanned again into its
+    closed-up place, and if the rooms together fall short anywhere the lists are built as
+    without a hint. Without a hint (the first build, an empty hint): one scan to count, one
+    to store. The same lists either way."""
+    n = xs.shape[0]
+    counts = np.zeros(n + 1, np.int64)
+    if hint.shape[0] == n:
+        room = np.empty(n + 1, np.int64)  # room[i]: where particle i's room starts
+        room[0] = 0
+        for i in range(n):
+            c = hint[order[i]]
+            room[i + 1] = room[i] + c + (c >> 4) + 2
+        out = buf if buf.shape[0] >= room[n] else np.empty(room[n] + (room[n] >> 4),
+                                                             NBR_DTYPE)
+        for i in prange(n):
+            counts[i + 1] = _scan(i, xs, ks, dims, start, r2max, reach, per, out, room[i],
+                                  room[i + 1] - room[i])
+        closes = True
+        for i in range(n):
+            counts[i + 1] += counts[i]
+            closes = closes and counts[i + 1] <= room[i + 1]
+        if closes:  # each closed-up list starts at or before its room
+            for i in range(n):  # left to right: a list moves left, never onto one not moved
+                kept = min(counts[i + 1] - counts[i], room[i + 1] - room[i])
+                for k in range(kept):
+                    out[counts[i] + k] = out[room[i] + k]
+                if kept < counts[i + 1] - counts[i]:  # more than its room: scan it again
+                    _scan(i, xs, ks, dims, start, r2max, reach, per, out, counts[i], n)
+            return out[: counts[n]], counts, out
+        counts[:] = 0
+    empty = np.empty(0, NBR_DTYPE)
+    for i in prange(n):
+        counts[i + 1] = _scan(i, xs, ks, dims, start, r2max, reach, per, empty, 0, 0)
+    for i in range(n):
+        counts[i + 1] += counts[i]
+    out = buf if buf.shape[0] >= counts[n] else np.empty(capacity(counts[n], n), NBR_DTYPE)
+    for i in prange(n):
+        _scan(i, xs, ks, dims, start, r2max, reach, per, out, counts[i], n)
+    return out[: counts[n]], counts, out
+
+
+@njit(cache=True, parallel=True)
+def sorted_lists(x, cell, r2max, reach, origin, period, slabs_wanted, hint, buf):
     """Sort x by cell and build the half neighbour lists (j > i) of the sorted particles.
 
     Along a periodic axis (period > 0) the cells tile [origin, origin + period) exactly and
-    x must lie inside it. Returns (order, offsets, nbr, slabs): x[order] is the sorted set;
+    x must lie inside it. Returns (order, offsets, nbr, slabs, buffer): x[order] is the
+    sorted set;
     the neighbours j > i of sorted particle i are nbr[offsets[i]:offsets[i + 1]], in cell
     order; slabs (see the module) has at most about slabs_wanted runs, fewer where the
-    layers are too few.
+    layers are too few; nbr = buffer[:offsets[-1]], in buf if it is long enough. hint:
+    each particle's neighbour count in the last build, or empty (see _lists: a hint saves a
+    scan, never changes the lists).
     """
     n = x.shape[0]
     # axes by role: [fast, middle, slow]; the slow one (the layers) is the longest
@@ -175,20 +237,12 @@ def sorted_lists(x, cell, r2max, reach, origin, period, slabs_wanted):
             xs[i, k] = x[order[i], axes[k]]
         ks[i] = key[order[i]]
 
-    counts = np.zeros(n + 1, np.int64)
-    empty = np.empty(0, np.int32)
-    for i in prange(n):
-        counts[i + 1] = _scan(i, xs, ks, dims, start, r2max, reach, per, empty, 0)
-    for i in range(n):
-        counts[i + 1] += counts[i]
-    nbr = np.empty(counts[n], np.int32)
-    for i in prange(n):
-        _scan(i, xs, ks, dims, start, r2max, reach, per, nbr, counts[i])
+    nbr, counts, buf = _lists(xs, ks, dims, start, r2max, reach, per, order, hint, buf)
     if period[slow] > 0.0:
         slabs = np.array([0, n], np.int64)
     else:
         slabs = _slabs(start, dims[0] * dims[1], dims[2], reach, max(n // slabs_wanted, 1))
-    return order, counts, nbr, slabs
+    return order, counts, nbr, slabs, buf
 
 
 def list_radius(h: float) -> float:
@@ -217,16 +271,20 @@ def update(state: State, force: bool = False) -> bool:
     if np.any(period > 0) and np.any((period > 0) & (period < (2 * REACH + 1) * radius / REACH)):
         raise ValueError(f"periodic box {period} too small: each period must be at least "
                          f"{(2 * REACH + 1) * radius / REACH:.4g} m (2.5 list radii)")
-    # Free the old list first (the peak memory holds one list, not two) and the per-step
-    # scratch (L, G, A, ...): it is in the old particle order, and the step refills it.
+    # The old counts size the new lists' rooms (one scan, not two); then free the old list
+    # (the peak memory holds one list, not two) and the per-step scratch (G, A, ...): it is
+    # in the old particle order, and the step refills it.
+    # The new lists are written into the old ones' buffer where it is long enough.
+    hint = np.diff(sc["offsets"]) if "offsets" in sc else np.empty(0, np.int64)
+    buf = sc.pop("nbr_buffer", np.empty(0, NBR_DTYPE))
     for name in [k for k, v in sc.items() if isinstance(v, np.ndarray)]:
         del sc[name]
-    order, offsets, nbr, slabs = sorted_lists(state.x, cell_size(state.x, radius),
-                                              radius * radius, REACH, state.origin, period,
-                                              SLABS)
+    order, offsets, nbr, slabs, buf = sorted_lists(state.x, cell_size(state.x, radius),
+                                                   radius * radius, REACH, state.origin,
+                                                   period, SLABS, hint, buf)
     state.permute(order)
     state.x_ref = state.x.copy()
-    sc["offsets"], sc["nbr"], sc["slabs"] = offsets, nbr, slabs
+    sc["offsets"], sc["nbr"], sc["slabs"], sc["nbr_buffer"] = offsets, nbr, slabs, buf
     sc["rebuilds"] = sc.get("rebuilds", 0) + 1  # diagnostics (bench)
     return True
 
