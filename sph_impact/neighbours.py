@@ -6,7 +6,11 @@ the 5^3 surrounding cells the neighbours that come after it in the sorted order:
 (``offsets``, ``nbr``), each pair once, so that the sweeps evaluate a pair once and give it to
 both particles. The list radius carries a Verlet skin: it is rebuilt only when some particle
 has moved more than half the skin since the last build, so a list stays exact for every pair
-inside the kernel support.
+inside the kernel support. A rebuild scans the stencil once, not twice (count, then store):
+each particle stores into room sized by its count in the last build, and the rooms are
+closed up in place (``_lists``); the lists' buffer is kept from build to build, so a rebuild
+allocates no list memory (session 15: the rebuild 26 -> 18 ms on the bench case, the
+marginal memory 956 -> 800 B per particle).
 
 The sort runs layer by layer along the longest non-periodic axis; ``slabs`` cuts the sorted
 order into runs of whole layers, each at least REACH layers deep. A pair (i, j) of a half list

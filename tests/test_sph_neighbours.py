@@ -114,3 +114,26 @@ def test_one_scan_build_from_a_hint_gives_the_same_lists(hint_kind: str) -> None
         for a, b in zip(got[:4], ref[:4], strict=True):
             assert a.dtype == b.dtype and np.array_equal(a, b)
         assert np.shares_memory(got[4], buf) == (len(buf) > 0)  # a long enough buffer is used
+
+
+def test_a_rebuild_reuses_the_lists_buffer_and_gives_the_fresh_lists() -> None:
+    """neighbours.update: the second build writes into the first one's buffer, from its
+    counts, and yields exactly the lists a build from nothing gives."""
+    from sph_impact import taylor_case
+    from sph_impact.bodies import build_state
+
+    state = build_state(taylor_case(130.0, 7.62 / 4))
+    neighbours.update(state, force=True)
+    buf = state.scratch["nbr_buffer"]
+    state.x += np.random.default_rng(6).normal(scale=0.1 * state.dx, size=state.x.shape)
+    radius = neighbours.list_radius(state.h)
+    ref = neighbours.sorted_lists(state.x, neighbours.cell_size(state.x, radius), radius**2,
+                                  neighbours.REACH, state.origin, state.period,
+                                  neighbours.SLABS, NO_HINT, NO_BUFFER)
+    pid = state.pid[ref[0]]
+    neighbours.update(state, force=True)
+    sc = state.scratch
+    assert np.shares_memory(sc["nbr"], buf) and np.shares_memory(sc["nbr_buffer"], buf)
+    assert np.array_equal(state.pid, pid)  # the same sort
+    for got, want in zip((sc["offsets"], sc["nbr"], sc["slabs"]), ref[1:4], strict=True):
+        assert np.array_equal(got, want)
