@@ -3,6 +3,7 @@
     .venv/bin/python bench/sph.py --json                 # the PySPH impact3d problem, 40 steps
     .venv/bin/python bench/sph.py --case FILE --spacing-mm 0.7 --steps 20 --json
     .venv/bin/python bench/sph.py --scaling --json       # 3 sizes over 8x in N, one process each
+    .venv/bin/python bench/sph.py --phases --json        # + ms per step in each phase
 
 ns_per_pair_step_per_core = wall_s x threads / (neighbour pairs x steps), a pair being an
 ordered (i, j) inside the kernel support; cpu_ns_per_pair_step uses the process CPU time
@@ -54,7 +55,31 @@ def _peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def measure(case_path: Path, spacing_mm: float | None, steps: int, warmup: int) -> dict:
+# The calls of step._step timed by --phases: (phase, module attribute that step.py calls).
+PHASES = (("lists", "neighbours.update"), ("sweep1", "velocity_gradient"),
+          ("update", "stress_update"), ("sweep2", "internal_forces"))
+
+
+def _time_phases(step_module, totals: dict) -> None:
+    """Wrap the functions the step calls so that each adds its wall time to totals [s];
+    step.py itself is not touched (it stays the algorithm, line by line)."""
+    for phase, attr in PHASES:
+        owner, _, name = attr.rpartition(".")
+        target = getattr(step_module, owner) if owner else step_module
+        inner = getattr(target, name)
+
+        def timed(*args, _inner=inner, _phase=phase, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return _inner(*args, **kwargs)
+            finally:
+                totals[_phase] += time.perf_counter() - t0
+
+        setattr(target, name, timed)
+
+
+def measure(case_path: Path, spacing_mm: float | None, steps: int, warmup: int,
+            phases: bool = False) -> dict:
 
     from sph_impact import load_case
     from sph_impact.bodies import build_state
@@ -71,6 +96,10 @@ def measure(case_path: Path, spacing_mm: float | None, steps: int, warmup: int) 
     # the pair count compiles here too, not inside the timed loop
     sc = state.scratch
     count_within(sc["offsets"], sc["nbr"], state.x, (SUPPORT * state.h) ** 2, state.period)
+    totals = dict.fromkeys([phase for phase, _ in PHASES], 0.0)
+    if phases:
+        from sph_impact import step as step_module
+        _time_phases(step_module, totals)
     _reset_peak_rss()
     pairs = 0
     rebuilds = state.scratch.get("rebuilds", 0)
@@ -87,7 +116,7 @@ def measure(case_path: Path, spacing_mm: float | None, steps: int, warmup: int) 
     n = state.n
     threads = step_threads(n)
     mean_pairs = pairs / steps
-    return {
+    out = {
         "case": case.name, "spacing_mm": state.dx * 1e3, "particles": n, "steps": steps,
         "threads": threads, "mean_neighbors": mean_pairs / n,
         "list_rebuilds_per_step": (state.scratch.get("rebuilds", 0) - rebuilds) / steps,
@@ -97,6 +126,11 @@ def measure(case_path: Path, spacing_mm: float | None, steps: int, warmup: int) 
         "peak_rss_mb": _peak_rss_mb(),
         "load_average": os.getloadavg()[0],
     }
+    if phases:  # ms per step; "other": kick, drift, contact, the Balsara switch, bookkeeping
+        ms = {k: v / steps * 1e3 for k, v in totals.items()}
+        ms["other"] = wall / steps * 1e3 - sum(ms.values())
+        out["phase_ms_per_step"] = ms
+    return out
 
 
 def scaling(case_path: Path, spacings: list[float], steps: int) -> dict:
@@ -139,6 +173,9 @@ def main() -> None:
                     "in N and the marginal memory per particle")
     ap.add_argument("--spacings", default=SCALING_SPACINGS,
                     help="comma-separated spacings [mm] of --scaling (default %(default)s)")
+    ap.add_argument("--phases", action="store_true",
+                    help="also report the wall time per step of each phase (neighbour lists, "
+                    "sweep 1, particle update, sweep 2, other) [ms]")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     if args.scaling:
@@ -151,7 +188,7 @@ def main() -> None:
             sys.exit("bench/sph.py: error: --spacings: expected at least two positive spacings")
         out = scaling(args.case, spacings, args.steps)
     else:
-        out = measure(args.case, args.spacing_mm, args.steps, args.warmup)
+        out = measure(args.case, args.spacing_mm, args.steps, args.warmup, args.phases)
     print(json.dumps(out, indent=None if args.json else 2))
 
 
