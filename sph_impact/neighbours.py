@@ -9,7 +9,7 @@ has moved more than half the skin since the last build, so a list stays exact fo
 inside the kernel support. A rebuild scans the stencil once, not twice (count, then store):
 each particle stores into room sized by its count in the last build, and the rooms are
 closed up in place (``_lists``); the lists' buffer is kept from build to build, so a rebuild
-allocates no list memory (session 15: the rebuild 26 -> 18 ms on the bench case, the
+allocates no list memory (session 15: the build 22-26 -> 17-18 ms on the bench case, the
 marginal memory 956 -> 800 B per particle).
 
 The sort runs layer by layer along the longest non-periodic axis; ``slabs`` cuts the sorted
@@ -177,12 +177,12 @@ def sorted_lists(x, cell, r2max, reach, origin, period, slabs_wanted, hint, buf)
 
     Along a periodic axis (period > 0) the cells tile [origin, origin + period) exactly and
     x must lie inside it. Returns (order, offsets, nbr, slabs, buffer): x[order] is the
-    sorted set;
-    the neighbours j > i of sorted particle i are nbr[offsets[i]:offsets[i + 1]], in cell
-    order; slabs (see the module) has at most about slabs_wanted runs, fewer where the
-    layers are too few; nbr = buffer[:offsets[-1]], in buf if it is long enough. hint:
+    sorted set; the neighbours j > i of sorted particle i are nbr[offsets[i]:offsets[i + 1]],
+    in cell order; slabs (see the module) has at most about slabs_wanted runs, fewer where
+    the layers are too few; nbr = buffer[:offsets[-1]], in buf if it is long enough. hint:
     each particle's neighbour count in the last build, or empty (see _lists: a hint saves a
-    scan, never changes the lists).
+    scan, never changes the lists). The buffer only grows: it holds the longest lists of
+    the run.
     """
     n = x.shape[0]
     # axes by role: [fast, middle, slow]; the slow one (the layers) is the longest
@@ -275,10 +275,9 @@ def update(state: State, force: bool = False) -> bool:
     if np.any(period > 0) and np.any((period > 0) & (period < (2 * REACH + 1) * radius / REACH)):
         raise ValueError(f"periodic box {period} too small: each period must be at least "
                          f"{(2 * REACH + 1) * radius / REACH:.4g} m (2.5 list radii)")
-    # The old counts size the new lists' rooms (one scan, not two); then free the old list
-    # (the peak memory holds one list, not two) and the per-step scratch (G, A, ...): it is
-    # in the old particle order, and the step refills it.
-    # The new lists are written into the old ones' buffer where it is long enough.
+    # The old counts size the new lists' rooms (one scan, not two), and the new lists go into
+    # the old ones' buffer where it is long enough; the per-step scratch (G, A, ...) is
+    # freed first: it is in the old particle order, and the step refills it.
     hint = np.diff(sc["offsets"]) if "offsets" in sc else np.empty(0, np.int64)
     buf = sc.pop("nbr_buffer", np.empty(0, NBR_DTYPE))
     for name in [k for k, v in sc.items() if isinstance(v, np.ndarray)]:

@@ -6,10 +6,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "bench" / "sph.py"
 
 
+@pytest.mark.slow  # ~2 s on a warm Numba cache; ~40 s where its process compiles the solver
 def test_bench_json_has_the_figures_and_phases_that_add_up() -> None:
     out = subprocess.run([sys.executable, str(BENCH), "--spacing-mm", "1.0", "--steps", "3",
                           "--warmup", "1", "--phases", "--json"],
