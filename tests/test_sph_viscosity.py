@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from sph_impact import viscosity
 from sph_impact.viscosity import artificial_stress, artificial_stress_into, balsara
 
 RHO = np.array([2000.0, 2000.0, 2000.0])
@@ -37,3 +38,35 @@ def test_artificial_stress_acts_on_the_tensile_principal_stress_only() -> None:
     np.testing.assert_array_equal(artificial_stress(sigma, RHO[0], 0.3), out)
     artificial_stress_into(out, -np.abs(sigma) - np.eye(3) * 1e9, RHO[0], 0.3)
     np.testing.assert_array_equal(out, np.zeros((3, 3)))
+
+
+def _tensile_part_by_eigh(sigma):
+    lam, vec = np.linalg.eigh(sigma)
+    return (vec * np.maximum(lam, 0.0)) @ vec.T
+
+
+def test_closed_form_tensile_part_equals_the_eigendecomposition() -> None:
+    """tensile_part_into against numpy's eigh: random stresses to 1e-14 of |sigma|, and
+    the states where the angle formula is weakest (two or three equal principal values,
+    one barely tensile), each rotated at random, to the size of their small principal
+    values (1e-12 here) plus round-off; artificial_stress_into is -eps / rho^2 times it."""
+    rng = np.random.default_rng(11)
+    out = np.empty((3, 3))
+
+    def check(sigma, tol):
+        scale = np.abs(sigma).max() + 1.0
+        want = _tensile_part_by_eigh(sigma)
+        assert viscosity.tensile_part_into(out, sigma)
+        np.testing.assert_allclose(out, want, rtol=0, atol=tol * scale)
+        viscosity.artificial_stress_into(out, sigma, RHO[0], 0.3)
+        np.testing.assert_allclose(out, -0.3 / RHO[0] ** 2 * want, rtol=0,
+                                   atol=tol * 0.3 / RHO[0] ** 2 * scale)
+
+    for a in rng.normal(size=(2000, 3, 3)) * 1e8:
+        check(0.5 * (a + a.T), 1e-14)
+    for lam in ([-1, 0, 0], [1, 0, 0], [1, 1, -2], [-1, -1, 2], [1, 1, 1], [-1, -1, -1],
+                [0, 0, 0], [1, 1e-9, -1], [2, 1 + 1e-12, 1], [1e-12, 0, -1],
+                [3, -1e-13, -1e-13], [1e-13, 1e-13, -3]):
+        for _ in range(100):
+            q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+            check(q @ np.diag(np.array(lam, float) * 1e8) @ q.T, 3e-12)
