@@ -142,8 +142,8 @@ def _lists(xs, ks, dims, start, r2max, reach, per, order, hint, buf):
         for i in range(n):
             c = hint[order[i]]
             room[i + 1] = room[i] + c + (c >> 4) + 2
-        out = buf if buf.shape[0] >= room[n] else np.empty(room[n] + (room[n] >> 4),
-                                                             NBR_DTYPE)
+        hinted = room[n] - 2 * n  # the hints and their 1/16: capacity(hinted, n) >= room[n]
+        out = buf if buf.shape[0] >= room[n] else np.empty(capacity(hinted, n), NBR_DTYPE)
         for i in prange(n):
             counts[i + 1] = _scan(i, xs, ks, dims, start, r2max, reach, per, out, room[i],
                                   room[i + 1] - room[i])
@@ -153,10 +153,11 @@ def _lists(xs, ks, dims, start, r2max, reach, per, order, hint, buf):
             closes = closes and counts[i + 1] <= room[i + 1]
         if closes:  # each closed-up list starts at or before its room
             for i in range(n):  # left to right: a list moves left, never onto one not moved
-                kept = min(counts[i + 1] - counts[i], room[i + 1] - room[i])
-                for k in range(kept):
-                    out[counts[i] + k] = out[room[i] + k]
-                if kept < counts[i + 1] - counts[i]:  # more than its room: scan it again
+                found = counts[i + 1] - counts[i]
+                if found <= room[i + 1] - room[i]:
+                    for k in range(found):
+                        out[counts[i] + k] = out[room[i] + k]
+                else:  # more than its room: scan it again, into its place
                     _scan(i, xs, ks, dims, start, r2max, reach, per, out, counts[i], n)
             return out[: counts[n]], counts, out
         counts[:] = 0

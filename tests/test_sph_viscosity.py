@@ -70,3 +70,17 @@ def test_closed_form_tensile_part_equals_the_eigendecomposition() -> None:
         for _ in range(100):
             q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
             check(q @ np.diag(np.array(lam, float) * 1e8) @ q.T, 3e-12)
+
+
+def test_a_stress_the_closed_form_declines_goes_to_jacobi() -> None:
+    """With a NaN principal value every cross product is not finite: tensile_part_into
+    declines, and artificial_stress_into takes Jacobi's answer instead, as before the closed
+    form (the finite tensile value 1e8 along e_x; the NaN stays in sigma, where the run's
+    fault checks look)."""
+    sigma = np.diag([1e8, -3e8, np.nan])
+    out = np.zeros((3, 3))
+    assert not viscosity.tensile_part_into(out, sigma)
+    viscosity.artificial_stress_into(out, sigma, RHO[0], 0.3)
+    want = np.zeros((3, 3))
+    want[0, 0] = -0.3 * 1e8 / RHO[0] ** 2
+    np.testing.assert_array_equal(out, want)
