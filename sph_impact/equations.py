@@ -24,6 +24,14 @@ sweep 2, at x^{n+1} with sigma^{n+1}:
   antisymmetric in i, j, so momentum is conserved to round-off.
 Both sweeps run over half lists (neighbours.py): a pair's term is computed once and given to
 both particles, in slabs that no two threads write at once (no atomics).
+
+Each particle's pairs go through three stages (session 16; sweep 1 -31 %, sweep 2 -35 %
+on the bench case, 57 -> 42 ns per pair-step on two threads): _gather copies what the pair
+needs from its neighbour into a column of a per-thread buffer, keeping the pairs inside the
+support; _pair_terms does the arithmetic that reads no neighbour array (the square root,
+the kernel, the divisions) on those columns, a loop that LLVM runs on SIMD lanes; the
+sweep's own stage forms the tensor products and gives them to i and j. In one loop the
+gathers and scatters kept the same arithmetic scalar.
 """
 
 import numpy as np
@@ -83,6 +91,69 @@ def _separation(x, j, xi0, xi1, xi2, per):
     return d0, d1, d2, d0 * d0 + d1 * d1 + d2 * d2
 
 
+# Rows of a sweep's pair buffer (one per thread, a column per pair of the particle at hand):
+# what the gather stores, then what the pair terms make of it.
+D0, D1, D2, R2, U0, U1, U2, VDOTX, C_SUM, RHO_SUM, AV_SUM = range(11)
+G0, G1, G2, PV, MU, WR = range(11, 17)
+PAIR_ROWS = 17
+
+
+@njit(cache=True)
+def _gather(i, offsets, nbr, x, v, cs, rho, av, per, r2s, jb, rows):
+    """Stage 1: for each listed j of i inside the kernel support, j into jb and into a
+    column of rows the separation x_j - x_i, r^2, u = v_j - v_i, u . (x_j - x_i) and the
+    sums c_i + c_j, rho_i + rho_j, f_i + f_j; returns the number of columns. Every listed
+    pair is stored, and the column is kept only inside the support (no branch to
+    mispredict; a NaN distance is kept, as the one-stage loops did, so it reaches the
+    sums and the fault checks)."""
+    xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
+    vi0, vi1, vi2 = v[i, 0], v[i, 1], v[i, 2]
+    ci, rhoi, avi = cs[i], rho[i], av[i]
+    c = 0
+    for k in range(offsets[i], offsets[i + 1]):
+        j = nbr[k]
+        d0, d1, d2, r2 = _separation(x, j, xi0, xi1, xi2, per)
+        u0, u1, u2 = v[j, 0] - vi0, v[j, 1] - vi1, v[j, 2] - vi2
+        jb[c] = j
+        rows[D0, c] = d0
+        rows[D1, c] = d1
+        rows[D2, c] = d2
+        rows[R2, c] = r2
+        rows[U0, c] = u0
+        rows[U1, c] = u1
+        rows[U2, c] = u2
+        rows[VDOTX, c] = u0 * d0 + u1 * d1 + u2 * d2
+        rows[C_SUM, c] = ci + cs[j]
+        rows[RHO_SUM, c] = rhoi + rho[j]
+        rows[AV_SUM, c] = avi + av[j]
+        c += not r2 >= r2s
+    return c
+
+
+@njit(cache=True, fastmath=CONTRACT, error_model="numpy")
+def _pair_terms(rows, c, consts, h, kernel):
+    """Stage 2, on the gathered columns: grad_i W (G0-G2), the viscosity Pi_ij times the
+    pair's Balsara factor (PV, zero for receding pairs), mu_ij (MU) and W / W(dx) (WR).
+    No neighbour array is read, so the loop runs on SIMD lanes: the square root and the
+    three divisions a pair needs are most of its arithmetic (the numpy error model lets a
+    division by zero give inf or NaN, which the run's fault checks report, instead of a
+    test and an exception per division that keep the loop scalar)."""
+    alpha, beta, eta, as_n, norm, inv_h, gnorm, art, inv_wdx, r2s = consts
+    for t in range(c):
+        r2 = rows[R2, t]
+        r = np.sqrt(r2)
+        f, df = shape(r * inv_h, kernel)
+        fac = -gnorm * df / r  # grad_i W = fac * (x_j - x_i)
+        rows[G0, t] = fac * rows[D0, t]
+        rows[G1, t] = fac * rows[D1, t]
+        rows[G2, t] = fac * rows[D2, t]
+        pi, mu = monaghan_pi(rows[VDOTX, t], r2, h, 0.5 * rows[C_SUM, t],
+                             0.5 * rows[RHO_SUM, t], alpha, beta, eta)
+        rows[PV, t] = pi * 0.5 * rows[AV_SUM, t]
+        rows[MU, t] = mu
+        rows[WR, t] = norm * f * inv_wdx
+
+
 @njit(cache=True)
 def _add_outer(M, w, a, b):
     """M += w a (x) b for 3-tuples a, b (the loops unroll)."""
@@ -101,37 +172,26 @@ def _form(S, a, b):
 
 
 @njit(cache=True, fastmath=CONTRACT)
-def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, tense, av, h, kernel, consts, period, G,
-              heat, work_as, mu_max):
-    """The pairs (i, j > i) of sweep 1: each term once, added to i and to j (the terms are
-    symmetric in i, j: m_j (v_j - v_i) (x) grad_i W_ij to G_i is m_i times the same tensor to
-    G_j, and likewise for q and a_s, with R_j in j's).
+def _rates_of(i, c, jb, rows, m, R, tense, art, as_n, G, heat, work_as, mu_max):
+    """Stage 3 of sweep 1, the pairs (i, j > i) in the c columns of rows: each term once,
+    added to i and to j (the terms are symmetric in i, j: m_j (v_j - v_i) (x) grad_i W_ij to
+    G_i is m_i times the same tensor to G_j, and likewise for q and a_s, with R_j in j's).
 
     i's sums and R_i live in scalars, not in G[i] and R[i]: the compiler cannot prove that
     the G[j] written per pair is not G[i], so array sums were loaded and stored per pair."""
-    alpha, beta, eta, as_n, norm, inv_h, gnorm, art, inv_wdx, r2s = consts
     q = 0.0
     was = 0.0
     g00 = g01 = g02 = g10 = g11 = g12 = g20 = g21 = g22 = 0.0
     mumax = mu_max[i]
-    xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
-    vi0, vi1, vi2 = v[i, 0], v[i, 1], v[i, 2]
-    per = (period[0], period[1], period[2])
     r00, r01, r02 = R[i, 0, 0], R[i, 0, 1], R[i, 0, 2]
     r11, r12, r22 = R[i, 1, 1], R[i, 1, 2], R[i, 2, 2]
-    mi, rhoi, ci, avi = m[i], rho[i], cs[i], av[i]
+    mi = m[i]
     art_i = art and tense[i]
-    for k in range(offsets[i], offsets[i + 1]):
-        j = nbr[k]
-        d0, d1, d2, r2 = _separation(x, j, xi0, xi1, xi2, per)
-        if r2 >= r2s:
-            continue
-        r = np.sqrt(r2)
-        f, df = shape(r * inv_h, kernel)
+    for t in range(c):
+        j = jb[t]
         mj = m[j]
-        fac = -gnorm * df / r  # grad_i W = fac * (x_j - x_i)
-        g0, g1, g2 = fac * d0, fac * d1, fac * d2
-        u0, u1, u2 = v[j, 0] - vi0, v[j, 1] - vi1, v[j, 2] - vi2
+        g0, g1, g2 = rows[G0, t], rows[G1, t], rows[G2, t]
+        u0, u1, u2 = rows[U0, t], rows[U1, t], rows[U2, t]
         # the pair's u (x) grad W, to i with m_j, to j with m_i
         w0, w1, w2 = mj * u0, mj * u1, mj * u2
         g00 += w0 * g0
@@ -144,17 +204,15 @@ def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, tense, av, h, kernel, consts
         g21 += w2 * g1
         g22 += w2 * g2
         _add_outer(G[j], mi, (u0, u1, u2), (g0, g1, g2))
-        vdotx = u0 * d0 + u1 * d1 + u2 * d2  # = v_ij . x_ij
-        if vdotx < 0.0:  # approaching: receding pairs have Pi = mu = 0 exactly
-            pi, mu = monaghan_pi(vdotx, r2, h, 0.5 * (ci + cs[j]), 0.5 * (rhoi + rho[j]),
-                                 alpha, beta, eta)
-            pw = -0.5 * pi * 0.5 * (avi + av[j]) * (u0 * g0 + u1 * g1 + u2 * g2)
+        mu = rows[MU, t]
+        if mu < 0.0:  # approaching: receding pairs have Pi = mu = 0 exactly
+            pw = -0.5 * rows[PV, t] * (u0 * g0 + u1 * g1 + u2 * g2)
             q += mj * pw
             heat[j] += mi * pw
             mumax = max(mumax, -mu)
             mu_max[j] = max(mu_max[j], -mu)
         if art_i or art and tense[j]:  # else both R are 0: both terms are exactly 0
-            fn = _art_power(norm * f * inv_wdx, as_n)
+            fn = _art_power(rows[WR, t], as_n)
             was += fn * mj * (u0 * (r00 * g0 + r01 * g1 + r02 * g2)
                               + u1 * (r01 * g0 + r11 * g1 + r12 * g2)
                               + u2 * (r02 * g0 + r12 * g1 + r22 * g2))
@@ -171,6 +229,15 @@ def _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, tense, av, h, kernel, consts
     heat[i] += q
     work_as[i] += was
     mu_max[i] = mumax
+
+
+@njit(cache=True)
+def _longest(offsets):
+    """The longest list: the columns a pair buffer needs."""
+    out = 0
+    for i in range(offsets.shape[0] - 1):
+        out = max(out, offsets[i + 1] - offsets[i])
+    return out
 
 
 @njit(cache=True, parallel=True)
@@ -190,45 +257,37 @@ def rates(offsets, nbr, slabs, x, v, m, rho, cs, R, av, h, kernel, num, period, 
                 G[i, a, b] = 0.0
         heat[i] = work_as[i] = mu_max[i] = 0.0
     consts = _pair_constants(num, h, kernel)
+    art, as_n, r2s = consts[7], consts[3], consts[9]
+    per = (period[0], period[1], period[2])
+    longest = _longest(offsets)
     nslab = slabs.shape[0] - 1
     for phase in range(2):
         for k in prange((nslab - phase + 1) // 2):
             s = 2 * k + phase
+            jb = np.empty(longest, nbr.dtype)
+            rows = np.empty((PAIR_ROWS, longest))
             for i in range(slabs[s], slabs[s + 1]):
-                _rates_of(i, offsets, nbr, x, v, m, rho, cs, R, tense, av, h, kernel, consts,
-                          period, G, heat, work_as, mu_max)
+                c = _gather(i, offsets, nbr, x, v, cs, rho, av, per, r2s, jb, rows)
+                _pair_terms(rows, c, consts, h, kernel)
+                _rates_of(i, c, jb, rows, m, R, tense, art, as_n, G, heat, work_as, mu_max)
 
 
 @njit(cache=True, fastmath=CONTRACT)
-def _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, tense, av, h, kernel, consts, period, A,
-               a):
-    """The pairs (i, j > i) of sweep 2: m_j T_ij . grad_i W_ij to a_i, the opposite m_i
-    T_ij . grad_i W_ij to a_j (T_ij symmetric in i, j; grad_j W_ji = -grad_i W_ij)."""
-    alpha, beta, eta, as_n, norm, inv_h, gnorm, art, inv_wdx, r2s = consts
+def _forces_of(i, c, jb, rows, m, R, tense, art, as_n, A, a):
+    """Stage 3 of sweep 2, the pairs (i, j > i) in the c columns of rows: m_j T_ij .
+    grad_i W_ij to a_i, the opposite m_i T_ij . grad_i W_ij to a_j (T_ij symmetric in i, j;
+    grad_j W_ji = -grad_i W_ij)."""
     a00, a11, a22 = A[i, 0], A[i, 1], A[i, 2]
     a01, a02, a12 = A[i, 3], A[i, 4], A[i, 5]
     r00, r01, r02 = R[i, 0, 0], R[i, 0, 1], R[i, 0, 2]
     r11, r12, r22 = R[i, 1, 1], R[i, 1, 2], R[i, 2, 2]
-    xi0, xi1, xi2 = x[i, 0], x[i, 1], x[i, 2]
-    vi0, vi1, vi2 = v[i, 0], v[i, 1], v[i, 2]
-    per = (period[0], period[1], period[2])
-    mi, rhoi, ci, avi = m[i], rho[i], cs[i], av[i]
+    mi = m[i]
     art_i = art and tense[i]
     f0 = f1 = f2 = 0.0
-    for k in range(offsets[i], offsets[i + 1]):
-        j = nbr[k]
-        d0, d1, d2, r2 = _separation(x, j, xi0, xi1, xi2, per)
-        if r2 >= r2s:
-            continue
-        r = np.sqrt(r2)
-        f, df = shape(r * inv_h, kernel)
-        fac = -gnorm * df / r
-        g0, g1, g2 = fac * d0, fac * d1, fac * d2  # grad_i W
-        vdotx = (v[j, 0] - vi0) * d0 + (v[j, 1] - vi1) * d1 + (v[j, 2] - vi2) * d2
-        pi = 0.0  # receding pairs: no viscosity
-        if vdotx < 0.0:
-            pi = monaghan_pi(vdotx, r2, h, 0.5 * (ci + cs[j]), 0.5 * (rhoi + rho[j]), alpha,
-                             beta, eta)[0] * 0.5 * (avi + av[j])
+    for t in range(c):
+        j = jb[t]
+        g0, g1, g2 = rows[G0, t], rows[G1, t], rows[G2, t]  # grad_i W
+        pi = rows[PV, t]  # zero for receding pairs: no viscosity
         t00 = a00 + A[j, 0] - pi
         t11 = a11 + A[j, 1] - pi
         t22 = a22 + A[j, 2] - pi
@@ -236,7 +295,7 @@ def _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, tense, av, h, kernel, const
         t02 = a02 + A[j, 4]
         t12 = a12 + A[j, 5]
         if art_i or art and tense[j]:
-            fn = _art_power(norm * f * inv_wdx, as_n)
+            fn = _art_power(rows[WR, t], as_n)
             t00 += fn * (r00 + R[j, 0, 0])
             t11 += fn * (r11 + R[j, 1, 1])
             t22 += fn * (r22 + R[j, 2, 2])
@@ -279,10 +338,16 @@ def forces(offsets, nbr, slabs, x, v, m, rho, cs, s, p, R, av, h, kernel, num, p
         A[i, 5] = s[i, 1, 2] * irho2
         a[i, 0] = a[i, 1] = a[i, 2] = 0.0
     consts = _pair_constants(num, h, kernel)
+    art, as_n, r2s = consts[7], consts[3], consts[9]
+    per = (period[0], period[1], period[2])
+    longest = _longest(offsets)
     nslab = slabs.shape[0] - 1
     for phase in range(2):
         for k in prange((nslab - phase + 1) // 2):
             sl = 2 * k + phase
+            jb = np.empty(longest, nbr.dtype)
+            rows = np.empty((PAIR_ROWS, longest))
             for i in range(slabs[sl], slabs[sl + 1]):
-                _forces_of(i, offsets, nbr, x, v, m, rho, cs, R, tense, av, h, kernel, consts,
-                           period, A, a)
+                c = _gather(i, offsets, nbr, x, v, cs, rho, av, per, r2s, jb, rows)
+                _pair_terms(rows, c, consts, h, kernel)
+                _forces_of(i, c, jb, rows, m, R, tense, art, as_n, A, a)

@@ -20,7 +20,7 @@ from numba import njit, prange
 from material import linalg3
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")  # no division test: the sweeps vectorise it
 def monaghan_pi(vdotx, r2, h, c_mean, rho_mean, alpha, beta, eta):
     """(Pi_ij [m^5/(kg s^2)], mu_ij [m/s]); zero for receding pairs (written without a branch:
     mu = 0 there)."""
