@@ -132,6 +132,23 @@ def test_sweeps_over_half_lists_equal_the_sums_over_every_pair() -> None:
     close(st.a, a)
 
 
+def test_coincident_particles_give_non_finite_rates_not_an_exception() -> None:
+    """Two particles on one point (r = 0): the pair terms run under the numpy error model
+    (equations._pair_terms, vectorised), so the division gives NaN in both particles' rates,
+    which the run's fault checks name; the one-stage loops raised ZeroDivisionError from
+    inside the compiled loop, a traceback instead of a fault message. Every other particle's
+    rates stay finite."""
+    from sph_impact import neighbours
+
+    st = _blob(5, spacing_m=0.8e-3)
+    st.x[1] = st.x[0]
+    pair = sorted(st.pid[:2])
+    neighbours.update(st, force=True)
+    velocity_gradient(st)
+    bad = ~np.isfinite(st.scratch["G"]).all(axis=(1, 2))
+    assert sorted(st.pid[bad]) == pair
+
+
 def test_velocity_gradient_of_a_linear_field_in_the_bulk() -> None:
     """L = G / rho, the plain SPH gradient: on the even lattice, away from the surfaces, a
     linear field's gradient to within the kernel's lattice quadrature error (0.7 % at
