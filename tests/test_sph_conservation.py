@@ -10,18 +10,18 @@ import pytest
 from material import params
 from sph_impact import paper_test_case, run_case
 from sph_impact.bodies import build_state
-from sph_impact.case import Body, ImpactCase, resolve_material
+from sph_impact.case import Body, ImpactCase, Numerics, resolve_material
 from sph_impact.integrator import time_step
 from sph_impact.state import sphere_velocity_at_step, velocity_at_step
 from sph_impact.step import initialize, internal_forces, step, velocity_gradient
 from sph_impact.viscosity import artificial_stress
 
 
-def _blob(seed: int = 0, spacing_m: float = 1e-3):
+def _blob(seed: int = 0, spacing_m: float = 1e-3, kernel: str = "cubic_spline"):
     """A small aluminium block with random velocities and stresses (tension included)."""
     al = resolve_material("al2024_t351", None, "test", "material")
     case = ImpactCase("blob", spacing_m, 1e-6, (Body("b", "box", al, size_m=(6e-3, 5e-3, 4e-3)),),
-                      analysis="none")
+                      analysis="none", numerics=Numerics(kernel=kernel))
     st = build_state(case)
     initialize(st)
     rng = np.random.default_rng(seed)
@@ -72,9 +72,8 @@ def _dense_sweeps(st):
     from scipy.spatial import cKDTree
 
     from sph_impact import numerics as nm
-    from sph_impact.kernels import CUBIC_SPLINE
+    from sph_impact.kernels import CUBIC_SPLINE, WENDLAND_C2
 
-    assert st.kernel == CUBIC_SPLINE
     h, num = st.h, st.num
     p = cKDTree(st.x).query_pairs(2.0 * h, output_type="ndarray")
     i, j = np.concatenate([p[:, 0], p[:, 1]]), np.concatenate([p[:, 1], p[:, 0]])
@@ -82,9 +81,15 @@ def _dense_sweeps(st):
     r2 = np.sum(d * d, axis=1)
     r = np.sqrt(r2)
     q = r / h
-    sig = 1.0 / (np.pi * h**3)
-    f = 0.25 * (2 - q) ** 3 - np.maximum(1 - q, 0) ** 3
-    df = -0.75 * (2 - q) ** 2 + 3 * np.maximum(1 - q, 0) ** 2
+    if st.kernel == CUBIC_SPLINE:
+        sig = 1.0 / (np.pi * h**3)
+        f = 0.25 * (2 - q) ** 3 - np.maximum(1 - q, 0) ** 3
+        df = -0.75 * (2 - q) ** 2 + 3 * np.maximum(1 - q, 0) ** 2
+    else:
+        assert st.kernel == WENDLAND_C2
+        sig = 21.0 / (16.0 * np.pi * h**3)
+        f = (1 - q / 2) ** 4 * (2 * q + 1)
+        df = -5.0 * q * (1 - q / 2) ** 3
     g = (-sig / h * df / r)[:, None] * d  # grad_i W_ij
     mg = st.m[j, None] * g
     u = st.v[j] - st.v[i]
@@ -111,10 +116,12 @@ def _dense_sweeps(st):
     return G, heat, work_as, mu_max, a
 
 
-def test_sweeps_over_half_lists_equal_the_sums_over_every_pair() -> None:
+@pytest.mark.parametrize("kernel", ["cubic_spline", "wendland_c2"])
+def test_sweeps_over_half_lists_equal_the_sums_over_every_pair(kernel) -> None:
     """Each pair is evaluated once and given to both particles, slab by slab (two threads or
-    more): the result is the plain sum over all ordered pairs, to round-off."""
-    st = _blob(3, spacing_m=0.4e-3)
+    more): the result is the plain sum over all ordered pairs, to round-off, with either
+    kernel (the sweeps' vectorised pair terms call the kernel's shape)."""
+    st = _blob(3, spacing_m=0.4e-3, kernel=kernel)
     assert len(st.scratch["slabs"]) - 1 >= 4  # the blob has slabs to run in parallel
     G, heat, work_as, mu_max, a = _dense_sweeps(st)
     velocity_gradient(st)
