@@ -8,7 +8,7 @@ from skfem import MeshHex
 from fem_tensile.discretization import discretize
 from fem_tensile.fbar import element_system
 from fem_tensile.finite_strain import log_derivative, point_update
-from fem_tensile.reduced import factorize, reduced_pattern
+from fem_tensile.reduced import BandFactor, Factor, factorize, is_symmetric, reduced_pattern
 from material import linalg3
 
 
@@ -137,23 +137,44 @@ def test_patch_of_distorted_elements_carries_a_homogeneous_stretch_exactly(table
                                atol=1e-6 * np.abs(tau).max())
 
 
-def test_reduced_tangent_solves_the_free_dof_system_of_the_full_assembly(table7) -> None:
-    # The solver's tangent goes straight into a bandwidth-reducing order of the free dofs;
-    # it must be the free-dof block of the assembled matrix, lumped mass on its diagonal.
+def _reduced_system(table7, u_scale_m):
+    """A small distorted block's element tangents (nel, 24, 24) at a random displacement of
+    u_scale_m, its free dofs, their reduced pattern and a lumped mass for the diagonal."""
     p = table7.packed()
     mesh = MeshHex.init_tensor(np.linspace(0, 4e-3, 6), np.linspace(0, 1e-3, 3), [0, 1e-3])
     mesh = MeshHex(mesh.p + 5e-5 * np.sin(7e3 * mesh.p[[1, 2, 0]]), mesh.t)
     d = discretize(mesh)
     fixed = np.flatnonzero(np.repeat(mesh.p[0] < 1e-9, 3))
     free = np.setdiff1d(np.arange(d.n_dofs), fixed)
-    u = 1e-4 * np.random.default_rng(3).standard_normal(d.n_dofs)
+    u = u_scale_m * np.random.default_rng(3).standard_normal(d.n_dofs)
     u[fixed] = 0.0
     cp, ee, ep, T = _state(*d.w.shape)
     K = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True)[1]
     mass = np.random.default_rng(4).uniform(1.0, 2.0, free.size) * 1e3
-    pattern = reduced_pattern(d, free)
+    return d, free, K, mass, reduced_pattern(d, free)
+
+
+@pytest.mark.parametrize("case", ["spd", "indefinite", "unsymmetric"])
+def test_reduced_tangent_solves_the_free_dof_system_of_the_full_assembly(table7, case) -> None:
+    # The solver's tangent goes straight into a bandwidth-reducing order of the free dofs;
+    # it must be the free-dof block of the assembled matrix, lumped mass on its diagonal.
+    # Symmetric positive definite (small elastic strains): banded Cholesky; indefinite (the
+    # tangent of random strains of ~10 %, negative eigenvalues) or unsymmetric (one element
+    # matrix of the positive definite one skewed, which a Cholesky of its lower triangle
+    # would take without complaint): the pivoted LU, the same solution.
+    d, free, K, mass, pattern = _reduced_system(table7, 1e-4 if case == "indefinite" else 1e-8)
     assert not np.array_equal(pattern.order, np.arange(free.size))  # reordered
-    b = np.random.default_rng(5).standard_normal(free.size)
+    assert is_symmetric(K)
     full = d.assemble(K).toarray()[np.ix_(free, free)] + np.diag(mass)
-    np.testing.assert_allclose(factorize(pattern, K, mass).solve(b), np.linalg.solve(full, b),
-                               rtol=1e-9, atol=1e-12 * np.abs(np.linalg.solve(full, b)).max())
+    assert (np.linalg.eigvalsh(full)[0] > 0) == (case != "indefinite")
+    if case == "unsymmetric":
+        K = K.copy()
+        K[3, 0, 5] += 1e-3 * np.abs(K).max()
+        assert not is_symmetric(K)
+        full = d.assemble(K).toarray()[np.ix_(free, free)] + np.diag(mass)
+    b = np.random.default_rng(5).standard_normal(free.size)
+    factor = factorize(pattern, K, mass)
+    assert isinstance(factor, BandFactor if case == "spd" else Factor)
+    want = np.linalg.solve(full, b)
+    np.testing.assert_allclose(factor.solve(b), want, rtol=1e-9,
+                               atol=1e-12 * np.abs(want).max())
