@@ -65,7 +65,8 @@ def point_update(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent):
     lam, vecs = linalg3.sym_eig(linalg3.mul_abt(Fc, F))
     half_log = 0.5 * np.log(lam)
     eps_tr = _spectral(half_log, vecs)
-    tau, eps_e, eps_p, D = update(p, eps_e_old, eps_p_old, eps_tr - eps_e_old, dt, T)
+    tau, eps_e, eps_p, D = update(p, eps_e_old, eps_p_old, eps_tr - eps_e_old, dt, T,
+                                  with_tangent)
     # eps_e is coaxial with eps_tr (radial return): exponentiate in the same eigenbasis.
     ee_principal = np.empty(3)
     for a in range(3):

@@ -80,13 +80,15 @@ def equivalent_rate(deps, dt):
 
 
 @njit(cache=True)
-def update(p, eps_e, eps_p, deps, dt, T):
+def update(p, eps_e, eps_p, deps, dt, T, with_tangent=True):
     """One increment at one material point (Hencky elasticity, J2 return in log space).
 
     eps_e: (3, 3) elastic log strain at the start; eps_p: equivalent plastic strain; deps:
     (3, 3) log strain increment; dt [s]; T [K]. Returns Kirchhoff stress [Pa], new elastic log
     strain, new plastic strain and the consistent tangent d tau / d eps_e_trial, (3, 3, 3, 3)
-    with minor symmetries.
+    with minor symmetries; with_tangent=False: a (1, 1, 1, 1) zero in its place (the FE
+    model's residual-only evaluations, four in five of a run's calls, need no tangent, and
+    its 81 entries cost about as much as the rest of the update).
     """
     # Scalar loops and four arrays (three returned): every FE quadrature point and every
     # step of a fitted curve comes here, and small temporaries cost more than the arithmetic.
@@ -112,6 +114,8 @@ def update(p, eps_e, eps_p, deps, dt, T):
             dev = scale * e_tr[i, j]
             eps_e_new[i, j] = dev + (vol / 3.0 if i == j else 0.0)
             tau[i, j] = 2.0 * G * dev + (K * vol if i == j else 0.0)
+    if not with_tangent:
+        return tau, eps_e_new, eps_p + dg, np.zeros((1, 1, 1, 1))
 
     # w = d ln E / d eps = w_scale dev(deps): the rate-dependent modulus makes K and G depend
     # on deps itself; n_w = tau - n_coef n_hat is what w multiplies.

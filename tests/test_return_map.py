@@ -70,6 +70,21 @@ def test_consistent_tangent_equals_central_differences(table7: Material, case: s
     np.testing.assert_allclose(_sym_tangent(D), fd, rtol=0, atol=1e-6 * scale)
 
 
+@pytest.mark.parametrize("elastic", [False, True])
+def test_update_without_the_tangent_gives_the_same_state(table7: Material, elastic) -> None:
+    """with_tangent=False (the FE residual-only evaluations) skips the tangent and nothing
+    else: the same stress and state to the bit, a (1, 1, 1, 1) zero for the tangent."""
+    p, eps_e, eps_p, deps, dt, T = _uniaxial_plastic_state(table7, 5.0, 300.0)
+    if elastic:
+        eps_e = eps_e * 0.1
+    full = update(p, eps_e, eps_p, deps, dt, T)
+    bare = update(p, eps_e, eps_p, deps, dt, T, False)
+    assert (full[2] > eps_p) != elastic
+    for a, b in zip(full[:3], bare[:3], strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert bare[3].shape == (1, 1, 1, 1) and full[3].shape == (3, 3, 3, 3)
+
+
 def test_plastic_state_lies_on_the_yield_surface(table7: Material) -> None:
     p, eps_e, eps_p, deps, dt, T = _uniaxial_plastic_state(table7, 5.0, 300.0)
     tau, _, eps_p_new, _ = update(p, eps_e, eps_p, deps, dt, T)
