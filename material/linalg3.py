@@ -1,26 +1,43 @@
 """3 x 3 linear algebra in plain loops, for the FE and SPH kernels alike: a BLAS/LAPACK call
-costs more than the arithmetic at this size."""
+costs more than the arithmetic at this size.
+
+Each product has an ``_into`` form that writes into the caller's array: the FE element kernel
+runs these at every quadrature point, where a new 3 x 3 array (~24 ns on the CI host) costs
+as much as the product itself. The plain forms allocate and call them.
+"""
 
 import numpy as np
 from numba import njit
 
 
 @njit(cache=True)
-def mul(a, b):
-    out = np.empty((3, 3))
+def mul_into(a, b, out):
+    """out = a @ b (out must not be a or b)"""
     for i in range(3):
         for j in range(3):
             out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
+
+
+@njit(cache=True)
+def mul(a, b):
+    out = np.empty((3, 3))
+    mul_into(a, b, out)
     return out
+
+
+@njit(cache=True)
+def mul_abt_into(a, b, out):
+    """out = a @ b.T (out must not be a or b)"""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a[i, 0] * b[j, 0] + a[i, 1] * b[j, 1] + a[i, 2] * b[j, 2]
 
 
 @njit(cache=True)
 def mul_abt(a, b):
     """a @ b.T"""
     out = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = a[i, 0] * b[j, 0] + a[i, 1] * b[j, 1] + a[i, 2] * b[j, 2]
+    mul_abt_into(a, b, out)
     return out
 
 
@@ -32,9 +49,9 @@ def det(a):
 
 
 @njit(cache=True)
-def inv(a):
+def inv_into(a, out):
+    """out = a^-1 (out must not be a)"""
     d = det(a)
-    out = np.empty((3, 3))
     out[0, 0] = (a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]) / d
     out[0, 1] = (a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2]) / d
     out[0, 2] = (a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]) / d
@@ -44,26 +61,38 @@ def inv(a):
     out[2, 0] = (a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]) / d
     out[2, 1] = (a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]) / d
     out[2, 2] = (a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]) / d
+
+
+@njit(cache=True)
+def inv(a):
+    out = np.empty((3, 3))
+    inv_into(a, out)
     return out
 
 
 @njit(cache=True)
 def sym_eig(a):
-    """Eigenvalues and eigenvectors (columns) of a symmetric 3 x 3 matrix, cyclic Jacobi.
+    """Eigenvalues and eigenvectors (columns) of a symmetric 3 x 3 matrix: (lam, v)."""
+    lam, v, m = np.empty(3), np.empty((3, 3)), np.empty((3, 3))
+    sym_eig_into(a, lam, v, m)
+    return lam, v
+
+
+@njit(cache=True)
+def sym_eig_into(a, lam, v, m):
+    """Eigenvalues into lam (3,) and eigenvectors (columns) into v (3, 3) of a symmetric
+    3 x 3 matrix a, by cyclic Jacobi; m (3, 3) is the working copy (not a itself).
 
     Converges quadratically; stops when the off-diagonal part is below 1e-15 of the norm.
     Each rotation updates only the entries it changes (Numerical Recipes' form: a_pp -= t a_pq,
-    a_qq += t a_pq, a_pq = 0, the third row and column rotated), and the only arrays made are
-    the two returned plus the working copy: at FE quadrature points and SPH particles this
-    runs once per point and step, where temporaries cost more than the arithmetic.
+    a_qq += t a_pq, a_pq = 0, the third row and column rotated).
     """
-    m = np.empty((3, 3))
     scale2 = 0.0
     for i in range(3):
         for j in range(3):
             m[i, j] = 0.5 * (a[i, j] + a[j, i])
             scale2 += m[i, j] * m[i, j]
-    v = np.eye(3)
+            v[i, j] = 1.0 if i == j else 0.0
     tol2 = 1e-30 * scale2  # (1e-15 * scale)^2
     for _ in range(30):
         if m[0, 1] ** 2 + m[0, 2] ** 2 + m[1, 2] ** 2 <= tol2:
@@ -86,7 +115,5 @@ def sym_eig(a):
             for k in range(3):
                 vkp, vkq = v[k, p], v[k, q]
                 v[k, p], v[k, q] = c * vkp - s * vkq, s * vkp + c * vkq
-    lam = np.empty(3)
     for i in range(3):
         lam[i] = m[i, i]
-    return lam, v

@@ -90,14 +90,24 @@ def update(p, eps_e, eps_p, deps, dt, T, with_tangent=True):
     model's residual-only evaluations, four in five of a run's calls, need no tangent, and
     its 81 entries cost about as much as the rest of the update).
     """
-    # Scalar loops and four arrays (three returned): every FE quadrature point and every
-    # step of a fitted curve comes here, and small temporaries cost more than the arithmetic.
+    tau, eps_e_new = np.empty((3, 3)), np.empty((3, 3))
+    D = np.empty((3, 3, 3, 3)) if with_tangent else np.zeros((1, 1, 1, 1))
+    eps_p_new = update_into(p, eps_e, eps_p, deps, dt, T, tau, eps_e_new, D, with_tangent)
+    return tau, eps_e_new, eps_p_new, D
+
+
+@njit(cache=True)
+def update_into(p, eps_e, eps_p, deps, dt, T, tau, eps_e_new, D, with_tangent):
+    """:func:`update` into the caller's tau, eps_e_new (3, 3) and, with_tangent, D
+    (3, 3, 3, 3); returns the new plastic strain. The FE element kernel calls this form at
+    every quadrature point: it makes no array (each costs about as much as the product
+    that fills it)."""
     rate = equivalent_rate(deps, dt)
     K, G, dlnE = moduli(p, T, rate)
     vol = 0.0
     for i in range(3):
         vol += eps_e[i, i] + deps[i, i]
-    e_tr = np.empty((3, 3))  # deviatoric trial strain
+    e_tr = eps_e_new  # the deviatoric trial strain, until the last loop scales it
     acc = 0.0
     for i in range(3):
         for j in range(3):
@@ -107,42 +117,39 @@ def update(p, eps_e, eps_p, deps, dt, T, with_tangent=True):
     dg, sy, H = plastic_increment(p, 3.0 * G * eq_tr, G, eps_p, dt, T, rate * dt)
     scale = 1.0 - dg / eq_tr if dg > 0.0 else 1.0
 
-    eps_e_new = np.empty((3, 3))
-    tau = np.empty((3, 3))
+    if with_tangent:
+        # w = d ln E / d eps = w_scale dev(deps): the rate-dependent modulus makes K and G
+        # depend on deps itself; n_w = tau - n_coef n_hat is what w multiplies.
+        w_scale = 0.0
+        if dlnE != 0.0 and rate > 0.0:
+            w_scale = dlnE * (2.0 / 3.0) / (rate * dt * dt)
+        tr3 = (deps[0, 0] + deps[1, 1] + deps[2, 2]) / 3.0
+        inv_eq = 1.0 / eq_tr if eq_tr > 0.0 else 0.0
+        c_nn, n_coef = 0.0, 0.0
+        if dg > 0.0:
+            c_nn = 4.0 * G * dg / (3.0 * eq_tr) - 4.0 * G * G / (3.0 * G + H)
+            n_coef = 6.0 * G * G * (eq_tr - dg) / (3.0 * G + H)
+        g2 = 2.0 * G * scale
+        for i in range(3):
+            for j in range(3):
+                n_ij = e_tr[i, j] * inv_eq
+                tau_ij = 2.0 * G * (scale * e_tr[i, j]) + (K * vol if i == j else 0.0)
+                nw_ij = (tau_ij - n_coef * n_ij) * w_scale
+                for k in range(3):
+                    for m in range(3):
+                        sym = 0.5 * ((i == k) * (j == m) + (i == m) * (j == k))
+                        dev = sym - (i == j) * (k == m) / 3.0
+                        D[i, j, k, m] = (
+                            K * (i == j) * (k == m) + g2 * dev
+                            + c_nn * n_ij * e_tr[k, m] * inv_eq
+                            + nw_ij * (deps[k, m] - (tr3 if k == m else 0.0))
+                        )
     for i in range(3):
         for j in range(3):
             dev = scale * e_tr[i, j]
             eps_e_new[i, j] = dev + (vol / 3.0 if i == j else 0.0)
             tau[i, j] = 2.0 * G * dev + (K * vol if i == j else 0.0)
-    if not with_tangent:
-        return tau, eps_e_new, eps_p + dg, np.zeros((1, 1, 1, 1))
-
-    # w = d ln E / d eps = w_scale dev(deps): the rate-dependent modulus makes K and G depend
-    # on deps itself; n_w = tau - n_coef n_hat is what w multiplies.
-    w_scale = 0.0
-    if dlnE != 0.0 and rate > 0.0:
-        w_scale = dlnE * (2.0 / 3.0) / (rate * dt * dt)
-    tr3 = (deps[0, 0] + deps[1, 1] + deps[2, 2]) / 3.0
-    inv_eq = 1.0 / eq_tr if eq_tr > 0.0 else 0.0
-    c_nn, n_coef = 0.0, 0.0
-    if dg > 0.0:
-        c_nn = 4.0 * G * dg / (3.0 * eq_tr) - 4.0 * G * G / (3.0 * G + H)
-        n_coef = 6.0 * G * G * (eq_tr - dg) / (3.0 * G + H)
-    D = np.empty((3, 3, 3, 3))
-    g2 = 2.0 * G * scale
-    for i in range(3):
-        for j in range(3):
-            n_ij = e_tr[i, j] * inv_eq
-            nw_ij = (tau[i, j] - n_coef * n_ij) * w_scale
-            for k in range(3):
-                for m in range(3):
-                    sym = 0.5 * ((i == k) * (j == m) + (i == m) * (j == k))
-                    dev = sym - (i == j) * (k == m) / 3.0
-                    D[i, j, k, m] = (
-                        K * (i == j) * (k == m) + g2 * dev + c_nn * n_ij * e_tr[k, m] * inv_eq
-                        + nw_ij * (deps[k, m] - (tr3 if k == m else 0.0))
-                    )
-    return tau, eps_e_new, eps_p + dg, D
+    return eps_p + dg
 
 
 @njit(cache=True, parallel=True)
