@@ -23,7 +23,7 @@ from numba import njit
 
 from material import layout
 from material.params import Material
-from material.return_map import update
+from material.return_map import update_into
 
 THERMAL_MODES = ("isothermal", "adiabatic", "prescribed")
 _ISOTHERMAL, _ADIABATIC, _PRESCRIBED = range(3)
@@ -53,6 +53,8 @@ def _uniaxial_path(p, strain, dt, T0, mode, hist_strain, hist_T):
     ratio = -p[layout.NU]
     heat = p[layout.BETA] / (p[layout.RHO] * p[layout.CP])
     deps = np.zeros((3, 3))
+    # the update's outputs, made once: new arrays per call were ~15 % of a curve's time
+    tau, ee, D = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3, 3, 3))
     dT_last = 0.0  # the last step's heating: the adiabatic iteration's first guess
     for k in range(1, n):
         d11 = strain[k] - strain[k - 1]
@@ -63,7 +65,7 @@ def _uniaxial_path(p, strain, dt, T0, mode, hist_strain, hist_T):
             x = ratio * d11
             for _ in range(50):
                 deps[0, 0], deps[1, 1], deps[2, 2] = d11, x, x
-                tau, ee, ep, D = update(p, eps_e, eps_p, deps, dt[k], T_new)
+                ep = update_into(p, eps_e, eps_p, deps, dt[k], T_new, tau, ee, D, True)
                 if abs(tau[1, 1]) <= 1e-12 * max(abs(tau[0, 0]), 1.0):
                     break
                 x -= tau[1, 1] / (D[1, 1, 1, 1] + D[1, 1, 2, 2])
@@ -77,7 +79,8 @@ def _uniaxial_path(p, strain, dt, T0, mode, hist_strain, hist_T):
                 break
         ratio = x / d11
         dT_last = T_new - T
-        eps_e, eps_p, T = ee, ep, T_new
+        eps_e[:] = ee
+        eps_p, T = ep, T_new
         q_old = abs(tau[0, 0] - tau[1, 1])
         J = np.exp(eps_e[0, 0] + eps_e[1, 1] + eps_e[2, 2])
         stress[k] = tau[0, 0] / J
