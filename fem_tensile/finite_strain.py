@@ -22,36 +22,46 @@ _EQUAL_EIG = 1e-10  # relative gap below which two eigenvalues are treated as eq
 # Scratch of one point update: WORK_3x3 3 x 3 matrices and WORK_3x3x3x3 fourth-order tensors,
 # made once per block of elements by the caller (a new small array per point cost ~40 % of a
 # residual evaluation).
-WORK_3x3 = 6
-WORK_3x3x3x3 = 4
+WORK_3x3 = 9
+WORK_3x3x3x3 = 3
 
 
 @njit(cache=True)
-def log_derivative_into(lam, vecs, L):
-    """L (3, 3, 3, 3) = d ln(b) / d b for symmetric b = sum lam_a n_a n_a (vecs[:, a] = n_a)."""
-    L[:] = 0.0
+def _log_divided_difference(lam, a, b):
+    """theta_ab = (ln l_a - ln l_b) / (l_a - l_b), its limit 1 / l_a for l_a = l_b."""
+    gap = lam[a] - lam[b]
+    if abs(gap) <= _EQUAL_EIG * max(lam[a], lam[b]):
+        return 2.0 / (lam[a] + lam[b])
+    return (np.log(lam[a]) - np.log(lam[b])) / gap
+
+
+@njit(cache=True)
+def trial_strain_derivative_into(lam, vecs, Fc, dE, u, S, X):
+    """dE (3, 3, 3, 3) = d eps_trial_mn / dF_kl for eps_trial = 1/2 ln(b), b = Fc F^T with
+    b = sum lam_a n_a n_a (vecs[:, a] = n_a) and Fc = F Cp^-1; u, S, X (3, 3): scratch.
+
+    With d ln b / d b = sum_ab theta_ab n_a n_b (x) sym(n_a n_b) and db/dF through Fc,
+    dE = sum_ab theta_ab n_a n_b (x) 1/2 (n_a u_b + n_b u_a) with u_a = Fc^T n_a; a pair
+    (a, b) and its mirror share theta and the second factor, so the six pairs a <= b each
+    add theta (n_a n_b + n_b n_a) (x) X_ab, X_ab = 1/2 (n_a u_b + n_b u_a), halved for
+    a = b: 486 products where the full d ln b / d b and its contraction with Fc took ~5000."""
     for a in range(3):
-        for b in range(3):
-            gap = lam[a] - lam[b]
-            if abs(gap) <= _EQUAL_EIG * max(lam[a], lam[b]):
-                t = 2.0 / (lam[a] + lam[b])
-            else:
-                t = (np.log(lam[a]) - np.log(lam[b])) / gap
-            na, nb = vecs[:, a], vecs[:, b]
+        for l in range(3):
+            u[l, a] = Fc[0, l] * vecs[0, a] + Fc[1, l] * vecs[1, a] + Fc[2, l] * vecs[2, a]
+    dE[:] = 0.0
+    for a in range(3):
+        for b in range(a, 3):
+            t = _log_divided_difference(lam, a, b) * (0.5 if a == b else 1.0)
             for i in range(3):
                 for j in range(3):
-                    tij = t * na[i] * nb[j]
+                    S[i, j] = t * (vecs[i, a] * vecs[j, b] + vecs[i, b] * vecs[j, a])
+                    X[i, j] = 0.5 * (vecs[i, a] * u[j, b] + vecs[i, b] * u[j, a])
+            for m in range(3):
+                for n in range(3):
+                    smn = S[m, n]
                     for k in range(3):
-                        for m in range(3):
-                            L[i, j, k, m] += tij * 0.5 * (na[k] * nb[m] + nb[k] * na[m])
-
-
-@njit(cache=True)
-def log_derivative(lam, vecs):
-    """d ln(b) / d b (3, 3, 3, 3), as :func:`log_derivative_into`."""
-    L = np.empty((3, 3, 3, 3))
-    log_derivative_into(lam, vecs, L)
-    return L
+                        for l in range(3):
+                            dE[m, n, k, l] += smn * X[k, l]
 
 
 @njit(cache=True)
@@ -82,7 +92,7 @@ def point_update_into(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent, w
     for i in range(3):
         for j in range(3):
             deps[i, j] -= eps_e_old[i, j]
-    D = w3333[3]
+    D = w3333[2]
     eps_p = update_into(p, eps_e_old, eps_p_old, deps, dt, T, tau, eps_e_new, D, with_tangent)
     # eps_e is coaxial with eps_tr (radial return): exponentiate in the same eigenbasis.
     for a in range(3):
@@ -99,36 +109,27 @@ def point_update_into(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent, w
     linalg3.mul_abt_into(tau, F_inv, P)
     if not with_tangent:
         return eps_p
-    L, dE, dtau = w3333[0], w3333[1], w3333[2]
-    log_derivative_into(lam, vecs, L)
-    # dE_mn/dF_kl = sum_q L_mnkq (F Cp^-1)_ql
-    for m_ in range(3):
-        for n in range(3):
+    dE, dtau = w3333[0], w3333[1]
+    trial_strain_derivative_into(lam, vecs, Fc, dE, w33[6], w33[7], w33[8])
+    # dtau = D : dE; D and dE are symmetric in (m, n) and D in (i, j): six of nine pairs
+    for i in range(3):
+        for j in range(i, 3):
+            d00, d11, d22 = D[i, j, 0, 0], D[i, j, 1, 1], D[i, j, 2, 2]
+            d01, d02, d12 = 2.0 * D[i, j, 0, 1], 2.0 * D[i, j, 0, 2], 2.0 * D[i, j, 1, 2]
             for k in range(3):
                 for l in range(3):
-                    acc = 0.0
-                    for q in range(3):
-                        acc += L[m_, n, k, q] * Fc[q, l]
-                    dE[m_, n, k, l] = acc
-    dtau[:] = 0.0
-    for i in range(3):
-        for j in range(3):
-            for m_ in range(3):
-                for n in range(3):
-                    d = D[i, j, m_, n]
-                    if d != 0.0:
-                        for k in range(3):
-                            for l in range(3):
-                                dtau[i, j, k, l] += d * dE[m_, n, k, l]
+                    dtau[i, j, k, l] = dtau[j, i, k, l] = (
+                        d00 * dE[0, 0, k, l] + d11 * dE[1, 1, k, l] + d22 * dE[2, 2, k, l]
+                        + d01 * dE[0, 1, k, l] + d02 * dE[0, 2, k, l] + d12 * dE[1, 2, k, l])
     # P_ij = tau_im Finv_jm:  dP_ij/dF_kl = dtau_im/dF_kl Finv_jm - tau_im Finv_jk Finv_lm
+    # and tau_im Finv_lm = P_il
     for i in range(3):
         for j in range(3):
             for k in range(3):
                 for l in range(3):
-                    acc = 0.0
+                    acc = -P[i, l] * F_inv[j, k]
                     for m_ in range(3):
-                        acc += (dtau[i, m_, k, l] * F_inv[j, m_]
-                                - tau[i, m_] * F_inv[j, k] * F_inv[l, m_])
+                        acc += dtau[i, m_, k, l] * F_inv[j, m_]
                     A[i, j, k, l] = acc
     return eps_p
 

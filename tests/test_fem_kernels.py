@@ -7,7 +7,7 @@ from skfem import MeshHex
 
 from fem_tensile.discretization import discretize
 from fem_tensile.fbar import element_system
-from fem_tensile.finite_strain import log_derivative, point_update
+from fem_tensile.finite_strain import point_update, trial_strain_derivative_into
 from fem_tensile.reduced import BandFactor, Factor, factorize, is_symmetric, reduced_pattern
 from material import linalg3
 
@@ -40,25 +40,35 @@ def test_det_and_inverse() -> None:
 
 
 @pytest.mark.parametrize("lam", [(1.3, 0.8, 1.1), (1.2, 1.2, 0.7), (1.0, 1.0, 1.0)])
-def test_log_derivative_equals_finite_differences(lam) -> None:
-    # Repeated eigenvalues take the limit 1/lambda: the formula must stay exact there.
+@pytest.mark.parametrize("plastic", [False, True])
+def test_trial_strain_derivative_equals_finite_differences(lam, plastic) -> None:
+    # d/dF of eps_trial = 1/2 ln(F Cp^-1 F^T). Repeated eigenvalues of b take the limit
+    # 1/lambda: the formula must stay exact there.
     rng = np.random.default_rng(1)
     q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
-    b = q @ np.diag(lam) @ q.T
-    L = log_derivative(np.array(lam), q)
+    cp_inv = np.eye(3)
+    if plastic:  # an SPD plastic metric, and F chosen so that b keeps the eigenvalues lam
+        m = rng.standard_normal((3, 3)) * 0.2 + np.eye(3)
+        cp_inv = m @ m.T
+    c_half_inv = np.linalg.inv(np.linalg.cholesky(cp_inv)).T  # Cp^-1 = c c^T -> F c = q s
+    F = q @ np.diag(np.sqrt(lam)) @ q.T @ c_half_inv
+    b = F @ cp_inv @ F.T
+    w, v = np.linalg.eigh(b)
+    dE = np.empty((3, 3, 3, 3))
+    scratch = [np.empty((3, 3)) for _ in range(3)]
+    trial_strain_derivative_into(w, v, F @ cp_inv, dE, *scratch)
 
-    def logm(m):
-        w, v = np.linalg.eigh(m)
-        return v @ np.diag(np.log(w)) @ v.T
+    def eps_trial(f):
+        ww, vv = np.linalg.eigh(f @ cp_inv @ f.T)
+        return 0.5 * vv @ np.diag(np.log(ww)) @ vv.T
 
     h = 1e-6
     for k in range(3):
-        for m in range(3):
+        for m_ in range(3):
             d = np.zeros((3, 3))
-            d[k, m] = d[m, k] = h
-            fd = (logm(b + d) - logm(b - d)) / (2 * h)
-            exact = L[:, :, k, m] + L[:, :, m, k] if k != m else L[:, :, k, k]
-            np.testing.assert_allclose(exact, fd, atol=1e-8)
+            d[k, m_] = h
+            fd = (eps_trial(F + d) - eps_trial(F - d)) / (2 * h)
+            np.testing.assert_allclose(dE[:, :, k, m_], fd, atol=1e-8)
 
 
 def _plastic_history(p):
