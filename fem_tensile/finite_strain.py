@@ -93,7 +93,8 @@ def point_update_into(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent, w
         for j in range(3):
             deps[i, j] -= eps_e_old[i, j]
     D = w3333[2]
-    eps_p = update_into(p, eps_e_old, eps_p_old, deps, dt, T, tau, eps_e_new, D, with_tangent)
+    eps_p = update_into(p, eps_e_old, eps_p_old, deps, dt, T, tau, eps_e_new, D, with_tangent,
+                        0.0)
     # eps_e is coaxial with eps_tr (radial return): exponentiate in the same eigenbasis.
     for a in range(3):
         acc = 0.0

@@ -92,16 +92,19 @@ def update(p, eps_e, eps_p, deps, dt, T, with_tangent=True):
     """
     tau, eps_e_new = np.empty((3, 3)), np.empty((3, 3))
     D = np.empty((3, 3, 3, 3)) if with_tangent else np.zeros((1, 1, 1, 1))
-    eps_p_new = update_into(p, eps_e, eps_p, deps, dt, T, tau, eps_e_new, D, with_tangent)
+    eps_p_new = update_into(p, eps_e, eps_p, deps, dt, T, tau, eps_e_new, D, with_tangent,
+                            0.0)
     return tau, eps_e_new, eps_p_new, D
 
 
 @njit(cache=True)
-def update_into(p, eps_e, eps_p, deps, dt, T, tau, eps_e_new, D, with_tangent):
+def update_into(p, eps_e, eps_p, deps, dt, T, tau, eps_e_new, D, with_tangent, dg_guess):
     """:func:`update` into the caller's tau, eps_e_new (3, 3) and, with_tangent, D
     (3, 3, 3, 3); returns the new plastic strain. The FE element kernel calls this form at
     every quadrature point: it makes no array (each costs about as much as the product
-    that fills it)."""
+    that fills it). dg_guess: a first estimate of the plastic increment, as in
+    :func:`plastic_increment` (a driver that repeats an increment passes the last one's);
+    <= 0 for the equivalent deviatoric strain increment."""
     rate = equivalent_rate(deps, dt)
     K, G, dlnE = moduli(p, T, rate)
     vol = 0.0
@@ -114,7 +117,8 @@ def update_into(p, eps_e, eps_p, deps, dt, T, tau, eps_e_new, D, with_tangent):
             e_tr[i, j] = eps_e[i, j] + deps[i, j] - (vol / 3.0 if i == j else 0.0)
             acc += e_tr[i, j] * e_tr[i, j]
     eq_tr = np.sqrt(2.0 / 3.0 * acc)
-    dg, sy, H = plastic_increment(p, 3.0 * G * eq_tr, G, eps_p, dt, T, rate * dt)
+    dg, sy, H = plastic_increment(p, 3.0 * G * eq_tr, G, eps_p, dt, T,
+                                  dg_guess if dg_guess > 0.0 else rate * dt)
     scale = 1.0 - dg / eq_tr if dg > 0.0 else 1.0
 
     if with_tangent:
