@@ -1,9 +1,10 @@
 """3 x 3 linear algebra in plain loops, for the FE and SPH kernels alike: a BLAS/LAPACK call
 costs more than the arithmetic at this size.
 
-Each product has an ``_into`` form that writes into the caller's array: the FE element kernel
-runs these at every quadrature point, where a new 3 x 3 array (~24 ns on the CI host) costs
-as much as the product itself. The plain forms allocate and call them.
+The products write into the caller's array (``_into``): the FE element kernel runs them at
+every quadrature point, where a new 3 x 3 array (~24 ns on the CI host) costs as much as the
+product itself. :func:`sym_eig` allocates and calls :func:`sym_eig_into`, for callers that
+run it rarely (the SPH artificial stress's fallback).
 """
 
 import numpy as np
@@ -19,26 +20,11 @@ def mul_into(a, b, out):
 
 
 @njit(cache=True)
-def mul(a, b):
-    out = np.empty((3, 3))
-    mul_into(a, b, out)
-    return out
-
-
-@njit(cache=True)
 def mul_abt_into(a, b, out):
     """out = a @ b.T (out must not be a or b)"""
     for i in range(3):
         for j in range(3):
             out[i, j] = a[i, 0] * b[j, 0] + a[i, 1] * b[j, 1] + a[i, 2] * b[j, 2]
-
-
-@njit(cache=True)
-def mul_abt(a, b):
-    """a @ b.T"""
-    out = np.empty((3, 3))
-    mul_abt_into(a, b, out)
-    return out
 
 
 @njit(cache=True)
@@ -61,13 +47,6 @@ def inv_into(a, out):
     out[2, 0] = (a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]) / d
     out[2, 1] = (a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]) / d
     out[2, 2] = (a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]) / d
-
-
-@njit(cache=True)
-def inv(a):
-    out = np.empty((3, 3))
-    inv_into(a, out)
-    return out
 
 
 @njit(cache=True)

@@ -10,9 +10,11 @@ Neto et al. 2008 ch. 14), exact for isotropic elasticity. The plastic multiplier
 the plastic strain rate (rate = d eps_p / dt), solved by bracketed Newton because the rate term
 has a kink at eps0 and hardening slope may be infinite at eps_p = 0 (n < 1).
 
-The FE model calls :func:`update_batch` over quadrature points; the SPH solver calls
-:func:`radial_return` per particle on its Jaumann-rotated trial deviator. Both end in
-:func:`plastic_increment`, so the two solvers share one implementation of the law.
+:func:`update_into` is the same update written into the caller's arrays: the FE model
+(fem_tensile/finite_strain.py) and the material-point driver call it at every quadrature
+point and step; :func:`update` allocates and calls it. The SPH solver calls
+:func:`radial_return` per particle on its Jaumann-rotated trial deviator. All end in
+:func:`plastic_increment`, so the solvers share one implementation of the law.
 """
 
 import numpy as np

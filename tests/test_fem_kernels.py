@@ -36,7 +36,9 @@ def test_jacobi_eigensolver_on_repeated_eigenvalues(lam) -> None:
 def test_det_and_inverse() -> None:
     a = np.array([[2.0, 0.3, -0.1], [0.2, 1.5, 0.4], [0.0, -0.3, 0.9]])
     assert linalg3.det(a) == pytest.approx(np.linalg.det(a), rel=1e-14)
-    np.testing.assert_allclose(linalg3.inv(a), np.linalg.inv(a), rtol=1e-13)
+    inv = np.empty((3, 3))
+    linalg3.inv_into(a, inv)
+    np.testing.assert_allclose(inv, np.linalg.inv(a), rtol=1e-13)
 
 
 @pytest.mark.parametrize("lam", [(1.3, 0.8, 1.1), (1.2, 1.2, 0.7), (1.0, 1.0, 1.0)])

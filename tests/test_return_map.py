@@ -18,6 +18,7 @@ from material.return_map import (
     plastic_increment,
     update,
     update_batch,
+    update_into,
 )
 
 MPA = 1e6
@@ -83,6 +84,23 @@ def test_update_without_the_tangent_gives_the_same_state(table7: Material, elast
     for a, b in zip(full[:3], bare[:3], strict=True):
         np.testing.assert_array_equal(a, b)
     assert bare[3].shape == (1, 1, 1, 1) and full[3].shape == (3, 3, 3, 3)
+
+
+@pytest.mark.parametrize("guess_factor", [0.5, 1.0, 3.0])
+def test_first_guess_of_the_plastic_increment_leaves_the_answer(table7: Material,
+                                                                guess_factor) -> None:
+    """update_into's dg_guess (the point driver passes the last evaluation's increment)
+    changes the iterations only: the state agrees with update's to the return's tolerance."""
+    p, eps_e, eps_p, deps, dt, T = _uniaxial_plastic_state(table7, 5.0, 300.0)
+    tau, _, eps_p_new, D = update(p, eps_e, eps_p, deps, dt, T)
+    dg = eps_p_new - eps_p
+    assert dg > 0.0
+    got_tau, got_ee, got_D = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3, 3, 3))
+    got = update_into(p, eps_e, eps_p, deps, dt, T, got_tau, got_ee, got_D, True,
+                      guess_factor * dg)
+    assert got == pytest.approx(eps_p_new, rel=1e-12)
+    np.testing.assert_allclose(got_tau, tau, rtol=0, atol=1e-12 * np.abs(tau).max())
+    np.testing.assert_allclose(got_D, D, rtol=0, atol=1e-9 * np.abs(D).max())
 
 
 def test_plastic_state_lies_on_the_yield_surface(table7: Material) -> None:
