@@ -1,9 +1,9 @@
-"""Benchmark: the full FE calibration of data/reference (target: under 15 min on 2 cores).
+"""Benchmark: the full FE calibration of ionoheal/data/reference (target: under 15 min on 2 cores).
 
     python bench/calibrate.py [--json] [--mesh coarse] [--workers 2] [--speedup]
 
 "Full calibration" is stage 2 (calibration/stage2.py, the paper's §2.4 FE sequence) on the
-22 SYNTHETIC engineering curves of data/reference, from Table 3 (the paper's stage-1
+22 SYNTHETIC engineering curves of ionoheal/data/reference, from Table 3 (the paper's stage-1
 result), every FE run computed (a fresh forward cache in a temporary folder), on a Dask
 LocalCluster of ``--workers`` processes, each with one Numba thread (the FE runs of a step
 are independent: processes, not threads, use the cores). ``--speedup`` runs it again with
@@ -22,18 +22,17 @@ from pathlib import Path
 
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # the workers inherit it
 
+from calibration.data.tensile import read_tensile_dataset  # noqa: E402
 from calibration.fe_fit import FEFitOptions  # noqa: E402
 from calibration.forward import ForwardRunner  # noqa: E402
-from calibration.stage1 import jc_values  # noqa: E402
 from calibration.stage2 import fit_stage2  # noqa: E402
-from calibration.tensile_data import read_tensile_dataset  # noqa: E402
+from ionoheal.demo import REFERENCE_DATA  # noqa: E402
 from material import params  # noqa: E402
-
-REFERENCE = Path(__file__).resolve().parents[1] / "data" / "reference"
+from material.params import jc_values  # noqa: E402
 
 
 def calibrate(workers: int, mesh: str) -> dict:
-    dataset = read_tensile_dataset(REFERENCE)
+    dataset = read_tensile_dataset(REFERENCE_DATA)
     with tempfile.TemporaryDirectory() as tmp, ForwardRunner(
             Path(tmp) / "cache", n_workers=workers, progress=False) as runner:
         t0 = time.perf_counter()
@@ -59,7 +58,7 @@ def main() -> None:
     parser.add_argument("--speedup", action="store_true",
                         help="also run with one worker and report the speed-up")
     args = parser.parse_args()
-    out = {"benchmark": "calibrate", "dataset": str(REFERENCE), "mesh": args.mesh,
+    out = {"benchmark": "calibrate", "dataset": str(REFERENCE_DATA), "mesh": args.mesh,
            "cpus": os.cpu_count(), "target_wall_s": 900,
            "run": calibrate(args.workers, args.mesh)}
     if args.speedup:

@@ -18,10 +18,10 @@ import os
 import time
 from pathlib import Path
 
-from calibration.cli import _material
-from calibration.diagnose import Diagnoser
-from calibration.synth import CONDITION_SETS, synthesize
-from calibration.tensile_data import TensileDataset
+from calibration.data.conditions import CONDITION_SETS
+from calibration.data.tensile import TensileDataset
+from calibration.diagnosis.select import Diagnoser
+from calibration.synth import synthesize
 from material import params
 
 
@@ -34,7 +34,7 @@ def main() -> None:
     args = parser.parse_args()
     hidden = args.extension or ["rate_dependent_modulus:k_E=0.03"]
     hidden = [] if hidden == ["none"] else hidden
-    truth = _material("table7", hidden)
+    truth = params.load("table7", hidden)
     curves = synthesize(truth, CONDITION_SETS["diagnose"], noise=0.01, seed=7)
     data = TensileDataset(Path("bench-synthetic"), tuple(curves), "SYNTHETIC (bench)")
     diagnoser = Diagnoser(data, params.load("table7"), args.folds)

@@ -28,7 +28,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 DEFAULT_CASE = ROOT / "bench" / "cases" / "pysph_impact3d.toml"
 # 9.5x in N (15k-130k particles on the default case). Not 1.0 mm: at 3.8k particles the plate
 # is two particles thick, most particles sit on a surface (42 neighbours against 63-70 in the
@@ -137,8 +136,8 @@ def scaling(case_path: Path, spacings: list[float], steps: int) -> dict:
     """One subprocess per size (peak RSS per size); exponent of wall per step in N.
 
     A short run first fills the Numba cache: a process that compiles keeps ~200 MB of
-    compiler memory resident, which would land in the first size's peak RSS (seen in
-    session 13 after a source edit: 380 MB against 180) and ruin the slope."""
+    compiler memory resident, which would land in the first size's peak RSS (380 MB against
+    180 after a source edit) and ruin the slope."""
     subprocess.run([sys.executable, __file__, "--case", str(case_path), "--spacing-mm",
                     str(max(spacings)), "--steps", "1", "--warmup", "1", "--json"],
                    capture_output=True, text=True, check=True)

@@ -1,4 +1,4 @@
-"""The Taylor bar by axisymmetric explicit Lagrangian FE (bench/axisym_fe.py): the continuum
+"""The Taylor bar by axisymmetric explicit Lagrangian FE (sph_impact/axisym_fe.py): the continuum
 answer of the Johnson–Cook copper model that the SPH bar is compared with (docs/sph.md).
 
     .venv/bin/python bench/taylor_axisym.py --velocity-m-s 130 --json
@@ -18,10 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from bench.axisym_fe import END_US, TAYLOR_WALL_FRICTION, solve  # noqa: E402
+from sph_impact.axisym_fe import END_US, TAYLOR_WALL_FRICTION, solve
 
 # validation.md §C: final length and foot diameter [mm] of the experiments
 EXPERIMENT_MM = {130.0: (19.56, 9.91), 146.0: (18.69, 10.67), 190.0: (16.21, 13.56)}

@@ -1,75 +1,37 @@
 """The Johnson–Cook copper model against every room-temperature OFHC copper Taylor test in
-data/taylor/ofhc_copper_room_temperature.csv, by the axisymmetric FE of bench/axisym_fe.py.
+data/taylor/ofhc_copper_room_temperature.csv, by the axisymmetric FE of sph_impact/axisym_fe.py.
 
     .venv/bin/python bench/taylor_datasets.py --png docs/figures/taylor_datasets.png --json
 
-validation.md §C compares with one copper (Johnson & Cook's own tests, 130-190 m/s); the
-model's converged answer is 6-9 % long there (docs/sph.md, session 14). This asks whether
-that is the model or that copper: the same model, same constants, same wall friction, run at
-the geometry, temperature and speed of each test of five published series. Prints a row a
-test and the mean and largest |difference| per series.
+Johnson & Cook's own tests (130-190 m/s) are one copper, on which the model's converged
+answer is 6-9 % long (docs/validation.md). This runs the same model, same constants, same wall
+friction at the geometry, temperature and speed of each test of five published series, and
+prints a row a test and the mean and largest |difference| per series.
 
 End time: 80 us (the SPH case's) scaled with the bar's length, at least 80 us. Cells: 4
-across the radius by default; on validation.md's bar at 130 m/s 4 and 24 cells give final
-lengths 0.1 % apart (docs/sph.md, session 14).
+across the radius by default; on Johnson & Cook's bar at 130 m/s 4 and 24 cells give final
+lengths 0.1 % apart (docs/validation.md).
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from material.fileio import InputError
+from sph_impact.axisym_fe import TAYLOR_WALL_FRICTION
+from sph_impact.taylor_tests import read_taylor_tests, run_test
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from bench.axisym_fe import TAYLOR_WALL_FRICTION, solve  # noqa: E402
-from sph_impact.case import taylor_end_us  # noqa: E402
-
 DATA = ROOT / "data" / "taylor" / "ofhc_copper_room_temperature.csv"
-COLUMNS = ("source", "temperature_K", "diameter_mm", "length_mm", "velocity_m_s",
-           "final_length_mm")
 
 
 def _fail(message: str) -> None:
     print(message, file=sys.stderr)
     raise SystemExit(2)
-
-
-def read_tests(path: Path) -> list[dict]:
-    """The tests of a CSV with COLUMNS ('#' lines are comments); one-line errors naming the
-    file and the line."""
-    if not path.is_file():
-        _fail(f"{path}: file not found")
-    lines = [(k, line) for k, line in enumerate(path.read_text().splitlines(), 1)
-             if line.strip() and not line.startswith("#")]
-    reader = csv.DictReader([line for _, line in lines])
-    if tuple(reader.fieldnames or ()) != COLUMNS:
-        _fail(f"{path}:{lines[0][0] if lines else 1}: expected the header {','.join(COLUMNS)}")
-    tests = []
-    for (k, _), row in zip(lines[1:], reader, strict=True):
-        try:
-            test = {"source": row["source"]} | {c: float(row[c]) for c in COLUMNS[1:]}
-        except (TypeError, ValueError):
-            _fail(f"{path}:{k}: expected numbers in {', '.join(COLUMNS[1:])}")
-        if not all(test[c] > 0 for c in COLUMNS[1:]):
-            _fail(f"{path}:{k}: expected positive values, got {row}")
-        tests.append(test)
-    return tests
-
-
-def run_test(test: dict, cells: int, friction: float) -> dict:
-    end_us = taylor_end_us(test["length_mm"])
-    run = solve(test["velocity_m_s"], cells, end_us, friction, diameter_mm=test["diameter_mm"],
-                length_mm=test["length_mm"], temperature_K=test["temperature_K"])
-    model = run["final_length_mm"]
-    return test | {"model_final_length_mm": model, "end_us": end_us,
-                   "difference_pct": 100.0 * (model / test["final_length_mm"] - 1.0),
-                   "energy_balance_error_pct": run["energy_balance_error_pct"],
-                   "wall_s": run["wall_s"]}
 
 
 def summary(rows: list[dict]) -> dict:
@@ -128,7 +90,10 @@ def main() -> None:
         _fail(f"--wall-friction: expected a number >= 0, got {args.wall_friction}")
     if args.processes < 1:
         _fail(f"--processes: expected an integer >= 1, got {args.processes}")
-    tests = read_tests(args.data)
+    try:
+        tests = read_taylor_tests(args.data)
+    except InputError as exc:
+        _fail(str(exc))
     if args.sources:
         wanted = args.sources.split(",")
         unknown = sorted(set(wanted) - {t["source"] for t in tests})

@@ -6,7 +6,7 @@ iteration, per curve). Instead the FE model corrects a cheap model (output space
 defect correction; Bandler et al. 2004, IEEE Trans. MTT 52:337; Echeverría & Hemker 2005,
 Comput. Methods Appl. Math. 5:107):
 
-    H_i(p)   the homogeneous bar: the material-point model (data-format §2) along the true
+    H_i(p)   the homogeneous bar: the material-point model (docs/data-formats.md §2) along the true
              strain ln(1 + e) at the crosshead's engineering rate, engineering stress
              sigma exp(-eps) (isochoric), adiabatic like the FE runs;
     F_i(p)   the FE dog-bone's engineering curve (fem_tensile.run_tensile);
@@ -43,13 +43,14 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares
 
+from calibration.data.conditions import crosshead_to_rate, rate_to_crosshead
+from calibration.data.tensile import TensileCurve
+from calibration.fitting import JC_FREE, jc_bounds, noise_scale_MPa, rms, sandwich_covariance
 from calibration.forward import ForwardRunner, ForwardTask
-from calibration.point_fit import JC_FREE, ModelSpec, noise_scale_MPa
-from calibration.stage1 import KELVIN, MAX_STEP, cut_path, jc_values, with_values
-from calibration.tensile_data import GRIP_DISTANCE_MM, TensileCurve
 from material import numba_cache
-from material.params import MPA, Material, from_dict, to_dict
-from material.point import uniaxial_curve
+from material.params import Material, from_dict, jc_values, to_dict, with_jc_values
+from material.point import MAX_STEP, CurvePath
+from material.units import KELVIN, MPA
 
 FE_MODEL_VERSION = f"fe-{numba_cache.SOURCE_HASH}"  # any kernel edit: new cache keys
 SE_FRACTION = 0.25  # settled when every value moves less than this many standard errors
@@ -109,23 +110,22 @@ def curve_task(material: Material, curve: TensileCurve, thermal: str, mesh: str
 
 
 def crosshead_mm_per_min(curve: TensileCurve) -> float:
-    return curve.crosshead_mm_per_min or curve.strain_rate_per_s * 60.0 * GRIP_DISTANCE_MM
+    return curve.crosshead_mm_per_min or rate_to_crosshead(curve.strain_rate_per_s)
 
 
 @dataclass(frozen=True)
 class BarPath:
-    """The homogeneous bar along an engineering curve: true-strain path, times, picks."""
+    """The homogeneous bar along an engineering curve: the material point along the true
+    strain ln(1 + e), at the times the crosshead reaches each strain."""
 
     curve: TensileCurve
-    true_path: np.ndarray
-    time_s: np.ndarray
-    pick: np.ndarray  # path index of each data point
+    path: CurvePath
 
     @classmethod
     def of(cls, curve: TensileCurve, max_step: float = MAX_STEP) -> BarPath:
-        path, pick = cut_path(np.log1p(np.asarray(curve.strain, float)), max_step)
-        rate = crosshead_mm_per_min(curve) / 60.0 / GRIP_DISTANCE_MM  # engineering, 1/s
-        return cls(curve, path, np.expm1(path) / rate, pick)
+        path = CurvePath.through(np.log1p(np.asarray(curve.strain, float)), max_step)
+        rate = crosshead_to_rate(crosshead_mm_per_min(curve))  # engineering, 1/s
+        return cls(curve, dataclasses.replace(path, time_s=np.expm1(path.path) / rate))
 
     def stress_eng_MPa(self, material: Material, thermal: str = "adiabatic") -> np.ndarray:
         return self.run(material, thermal)[0]
@@ -134,14 +134,9 @@ class BarPath:
             ) -> tuple[np.ndarray, np.ndarray]:
         """Engineering stress [MPa] and plastic strain of the bar at the curve's points."""
         c = self.curve
-        history = None
-        if c.temperature_history_C is not None:
-            thermal = "prescribed"
-            history = (np.log1p(c.strain), c.temperature_history_C + KELVIN)
-        res = uniaxial_curve(material, c.temperature_C + KELVIN, c.strain_rate_per_s,
-                             self.true_path, thermal, history, time_s=self.time_s)
-        return (res.stress_Pa[self.pick] * np.exp(-self.true_path[self.pick]) / MPA,
-                res.plastic_strain[self.pick])
+        res = self.path.run(material, c.temperature_K, c.strain_rate_per_s, thermal,
+                            c.measured_temperature_K)
+        return res.stress_Pa * np.exp(-res.strain) / MPA, res.plastic_strain
 
 
 @dataclass(frozen=True)
@@ -192,11 +187,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
     names = tuple(options.free)
     known = jc_values(base)
     x = np.array([(start or {}).get(k, known[k]) for k in names], float)
-    spec = ModelSpec()
-    lo_all, hi_all = spec.bounds(base)
-    keys = spec.keys()
-    lo = np.array([lo_all[keys.index(k)] for k in names])
-    hi = np.array([hi_all[keys.index(k)] for k in names])
+    lo, hi = np.array([jc_bounds(base, k) for k in names]).T
     bars = [BarPath.of(c) for c in curves]
     sigma = [noise_scale_MPa(c) for c in curves]
     history, fe_runs, converged, stalled = [], 0, False, False
@@ -204,7 +195,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
     halvings = 0
 
     def material_at(xv: np.ndarray) -> Material:
-        return with_values(base, dict(zip(names, map(float, xv), strict=True)))
+        return with_jc_values(base, dict(zip(names, map(float, xv), strict=True)))
 
     def fe(xv: np.ndarray) -> list[dict]:
         mat = material_at(xv)
@@ -235,8 +226,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
         weight = np.concatenate([s[m] for s, m in zip(sigma, masks, strict=True)])
         J *= weight[:, None]
         r = base_r * weight
-        bread = np.linalg.pinv(J.T @ J)
-        cov = bread @ ((J * r[:, None] ** 2).T @ J) @ bread * r.size / max(1, r.size - xv.size)
+        cov, _ = sandwich_covariance(J, r)
         return np.sqrt(np.clip(np.diag(cov), 0.0, None)), cov
 
     accelerate = Anderson(np.maximum(np.abs(x), 1e-3), options.anderson_memory)
@@ -245,7 +235,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
         fe_runs += runner.computed
         on_data = [fe_on_data(r, c) for r, c in zip(results, curves, strict=True)]
         masks = [m for _, m in on_data]
-        fe_rms = _rms([(f - c.stress_MPa)[m] for (f, m), c in zip(on_data, curves,
+        fe_rms = rms([(f - c.stress_MPa)[m] for (f, m), c in zip(on_data, curves,
                                                                   strict=True)])
         fe_chi2 = float(np.mean(np.concatenate(
             [(((f - c.stress_MPa) / s)[m]) ** 2 for (f, m), c, s in
@@ -290,7 +280,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
     _, best_k, x, on_data, masks, defect = best
     se, cov = standard_errors(x, defect, masks)
     safe = np.where(se > 0, se, 1.0)
-    rmse = {c.curve_id: _rms([(f - c.stress_MPa)[m]])
+    rmse = {c.curve_id: rms([(f - c.stress_MPa)[m]])
             for (f, m), c in zip(on_data, curves, strict=True)}
     material = dataclasses.replace(material_at(x), name=f"{base.name}-fe-joint")
     stop = "converged" if converged else "stalled" if stalled else "max_iterations"
@@ -339,10 +329,6 @@ class Anderson:
             self.reset()
             return gx
         return mixed * self.scale
-
-
-def _rms(arrays: Sequence[np.ndarray]) -> float:
-    return float(np.sqrt(np.mean(np.concatenate(list(arrays)) ** 2)))
 
 
 def default_cache(out: Path) -> Path:

@@ -34,7 +34,10 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from calibration.tensile_data import atomic_write_text
+from material.fileio import InputError, atomic_write_text
+from material.params import load, with_jc_values
+from material.point import strain_path, uniaxial_curve
+from material.units import KELVIN
 
 CACHE_FORMAT = "ionoheal-forward-1"  # bump when the cache file layout or the encoding changes
 POINT_MODEL_VERSION = "point-1"  # bump when material.point's output changes for equal inputs
@@ -184,10 +187,10 @@ class ForwardRunner:
                  n_workers: int | None = None, progress: bool = True,
                  log_path: str | Path | None = None) -> None:
         if n_workers is not None and n_workers < 0:
-            raise ValueError(f"workers: expected an integer >= 0 (0: in-process), got "
+            raise InputError(f"workers: expected an integer >= 0 (0: in-process), got "
                              f"{n_workers}")
         if n_workers == 0 and scheduler is not None:
-            raise ValueError("n_workers=0 runs in-process: give no scheduler address")
+            raise InputError("n_workers=0 runs in-process: give no scheduler address")
         self.cache_dir = Path(cache_dir)
         self.scheduler, self.n_workers, self.progress = scheduler, n_workers, progress
         self.log_path = None if log_path is None else Path(log_path)
@@ -208,7 +211,7 @@ class ForwardRunner:
             # (numba.set_num_threads): one thread each when the workers are all busy, since
             # threads inside busy processes only contend; all of them for a lone task.
             # Set before the worker's interpreter starts (Dask's pre-spawn environment):
-            # passed as the nanny's env= it came too late for Numba (session 5).
+            # passed as the nanny's env= it comes too late for Numba.
             self._pool_threads = int(os.environ.get("NUMBA_NUM_THREADS", _cores()))
             key = "distributed.nanny.pre-spawn-environ"
             spawn_env = {**dask.config.get(key, {}),
@@ -217,7 +220,7 @@ class ForwardRunner:
                 self._cluster = LocalCluster(
                     n_workers=self.n_workers or _cores(), processes=True,
                     # ":0", a free port: None still binds 8787 and warns when it is taken
-                    # (dask/distributed issue 8136)
+                    # (dask/distributed#8136)
                     threads_per_worker=1, dashboard_address=":0")
             self._client = Client(self._cluster)
         else:
@@ -332,13 +335,8 @@ def point_forward(params: dict[str, float], condition: dict[str, float],
     strain_rate_per_s, max_strain (default 1). options: n_steps (the "mesh level", default
     1000), base (preset or TOML path, default table3), thermal (default isothermal).
     """
-    from calibration.stage1 import with_values
-    from calibration.synth import KELVIN
-    from material.params import load
-    from material.point import strain_path, uniaxial_curve
-
     options = options or {}
-    material = with_values(load(options.get("base", "table3")), params)
+    material = with_jc_values(load(options.get("base", "table3")), params)
     path = strain_path(condition.get("max_strain", 1.0), options.get("n_steps", 1000))
     curve = uniaxial_curve(material, condition["temperature_C"] + KELVIN,
                            condition["strain_rate_per_s"], path,

@@ -3,7 +3,7 @@
 The paper's sequence, on three true (log strain, Cauchy stress) curves:
 
 1. Eq. 3 plastic strain of each curve, ``eps_pl = eps - eps_e``. In the project's Hencky
-   convention (data-format §2) the elastic strain is Kirchhoff / E(T), with Kirchhoff
+   convention (docs/data-formats.md §2) the elastic strain is Kirchhoff / E(T), with Kirchhoff
    ``tau = sigma * exp((1 - 2 nu) eps_e)``; the implicit equation is solved per point. Using
    the Cauchy stress instead puts A about 1.5 % low at 23 °C (J = 1.015 at yield).
 2. A = the true yield stress of test 1 (23 °C, 10 mm/min), see :func:`yield_stress`.
@@ -34,7 +34,7 @@ synthetic datasets the errors divided by these standard errors have rms 0.9-1.1.
 
 Curves are picked from the dataset by condition; replicates of a condition are fitted
 together (their yield stresses averaged for A). A curve with a measured temperature history
-drives the model and E(T) of Eq. 3 with it (data-format §1). Tests 1 and 2 are fitted with
+drives the model and E(T) of Eq. 3 with it (docs/data-formats.md §1). Tests 1 and 2 are fitted with
 C = 0, as the paper does ("quasi-static, hence C was not present"); that is exact for
 isothermal curves, whose plastic rate stays below the total rate and so below eps0, but
 not where a rising temperature softens test 2 past yield: its plastic rate then passes eps0
@@ -53,12 +53,20 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from calibration.errors import InputError
-from calibration.synth import CONDITION_SETS, KELVIN, Condition
-from calibration.tensile_data import TensileCurve, TensileDataset
+from calibration.data.conditions import (
+    CONDITION_RATE_TOLERANCE,
+    CONDITION_SETS,
+    CONDITION_TOLERANCE_C,
+    Condition,
+    at_condition,
+)
+from calibration.data.tensile import TensileCurve, TensileDataset
+from calibration.fitting import sandwich_covariance
 from material.elasticity import youngs_modulus
-from material.params import MPA, Material
-from material.point import uniaxial_curve
+from material.fileio import InputError
+from material.params import Material, jc_values, with_jc_values
+from material.point import MAX_STEP, CurvePath
+from material.units import MPA
 
 # 0.2 % offset: the usual engineering yield offset, and about 2.7 standard deviations of the
 # Eq. 3 plastic strain that 1 % stress noise makes at yield at 23 °C (0.165 MPa / 219 MPa),
@@ -70,9 +78,6 @@ YIELD_OFFSET = 0.002
 # Table 3 hardens by 4e-4 A across the window; the correction pass of fit_stage1 removes it.
 YIELD_WINDOW = 0.05
 MIN_YIELD_POINTS = 5  # fewer and one stray point moves the median
-MAX_STEP = 1e-3  # largest model strain step: the rate-dependent curve is converged to 0.05 %
-CONDITION_TOLERANCE_C = 1.0  # °C: a test "at 23 °C" is 22-24 °C
-RATE_TOLERANCE = 0.05  # relative: 10 mm/min is 0.0075 or 0.0076 1/s depending on rounding
 THETA_TRANS_K = 315.0  # paper §2.4: fixed in the order-disorder transition range
 EPS0_PER_S = 0.0076  # paper §2.4: 10 mm/min
 INITIAL = {"B_MPa": 5.0, "n": 1.0, "m": 0.5, "C": 0.5}  # paper §2.4
@@ -98,9 +103,8 @@ class Stage1Result:
 
 def curve_temperature_K(curve: TensileCurve) -> np.ndarray:
     """Specimen temperature at each point [K]: the measured history, else the initial one."""
-    if curve.temperature_history_C is not None:
-        return curve.temperature_history_C + KELVIN
-    return np.full(curve.strain.shape, curve.temperature_C + KELVIN)
+    measured = curve.measured_temperature_K
+    return np.full(curve.strain.shape, curve.temperature_K) if measured is None else measured
 
 
 def elastic_strain(stress_Pa: np.ndarray, E_Pa: np.ndarray, nu: float) -> np.ndarray:
@@ -163,16 +167,12 @@ def yield_stress(eps_pl: np.ndarray, tau_Pa: np.ndarray, offset: float = YIELD_O
 
 def select_curves(dataset: TensileDataset, condition: Condition, name: str = "",
                   temperature_tol_C: float = CONDITION_TOLERANCE_C,
-                  rate_tol: float = RATE_TOLERANCE) -> tuple[TensileCurve, ...]:
+                  rate_tol: float = CONDITION_RATE_TOLERANCE) -> tuple[TensileCurve, ...]:
     """The dataset's curves at ``condition`` (temperature within temperature_tol_C °C, nominal
     rate within rate_tol relative); InputError naming the condition and the dataset's
     conditions when there is none."""
-    found = tuple(
-        c for c in dataset.curves
-        if abs(c.temperature_C - condition.temperature_C) <= temperature_tol_C
-        and abs(c.strain_rate_per_s - condition.strain_rate_per_s)
-        <= rate_tol * condition.strain_rate_per_s
-    )
+    found = tuple(at_condition(dataset.curves, condition.temperature_C,
+                               condition.strain_rate_per_s, temperature_tol_C, rate_tol))
     if not found:
         have = "; ".join(f"{c.curve_id} ({c.temperature_C:g} °C, {c.strain_rate_per_s:.4g} 1/s)"
                          for c in dataset.curves) or "no curves"
@@ -193,54 +193,14 @@ def model_stress_Pa(material: Material, curve: TensileCurve,
 
     The model runs on the curve's strain path with each interval cut into steps of at most
     ``max_step`` (the backward-Euler rate term converges with the step), from zero strain;
-    repeated strains are dropped and filled back in.
+    a measured specimen temperature drives it.
     """
-    path, pick = cut_path(curve.strain, max_step)
-    thermal, history = "isothermal", None
-    if curve.temperature_history_C is not None:
-        thermal, history = "prescribed", (curve.strain, curve.temperature_history_C + KELVIN)
-    res = uniaxial_curve(material, curve.temperature_C + KELVIN, curve.strain_rate_per_s, path,
-                         thermal, history)
-    return res.stress_Pa[pick]
+    return CurvePath.through(curve.strain, max_step).run(
+        material, curve.temperature_K, curve.strain_rate_per_s, "isothermal",
+        curve.measured_temperature_K).stress_Pa
 
 
-def cut_path(strain: np.ndarray, max_step: float = MAX_STEP) -> tuple[np.ndarray, np.ndarray]:
-    """A model strain path through a curve's strains, each interval cut into steps of at
-    most ``max_step``, from zero; and the path index of each of the curve's points (repeated
-    strains share one)."""
-    unique, index = np.unique(strain, return_inverse=True)
-    if unique[0] > 0.0:  # the model starts stress-free: give it the origin the curve left out
-        unique, index = np.concatenate([[0.0], unique]), index + 1
-    # 1e-9: 0.005 / 0.001 is 5.000000000000001 in floating point, and must give 5 steps
-    cuts = np.maximum(1, np.ceil(np.diff(unique) / max_step - 1e-9).astype(int))
-    pieces = [np.linspace(a, b, k + 1)[:-1] for a, b, k in zip(unique[:-1], unique[1:], cuts,
-                                                                 strict=True)]
-    at = np.concatenate([[0], np.cumsum(cuts)])
-    return np.concatenate([*pieces, unique[-1:]]), at[index]
-
-
-# Johnson–Cook values at the edge (MPa, K, 1/s; the keys of Stage1Result.values and of the
-# TOML [johnson_cook] table) -> (JohnsonCook field, factor to SI).
-EDGE_UNITS = {"A_MPa": ("A_Pa", MPA), "B_MPa": ("B_Pa", MPA), "n": ("n", 1.0),
-              "m": ("m", 1.0), "C": ("C", 1.0), "theta_trans_K": ("theta_trans_K", 1.0),
-              "theta_melt_K": ("theta_melt_K", 1.0), "eps0_per_s": ("eps0_per_s", 1.0)}
 _LOWER, _UPPER = {"m": 0.01, "C": 0.0}, {"m": 20.0, "C": 10.0}
-
-
-def with_values(material: Material, values: dict[str, float]) -> Material:
-    """``material`` with Johnson–Cook values given in edge units (keys of EDGE_UNITS)."""
-    unknown = sorted(set(values) - set(EDGE_UNITS))
-    if unknown:
-        raise ValueError(f"Johnson–Cook values: expected keys among {sorted(EDGE_UNITS)}, "
-                         f"got {unknown}")
-    return material.replace_jc(**{EDGE_UNITS[k][0]: float(v) * EDGE_UNITS[k][1]
-                                  for k, v in values.items()})
-
-
-def jc_values(material: Material) -> dict[str, float]:
-    """The Johnson–Cook values of ``material`` in edge units (keys of EDGE_UNITS)."""
-    jc = material.johnson_cook
-    return {k: getattr(jc, field) / factor for k, (field, factor) in EDGE_UNITS.items()}
 
 
 @dataclass(frozen=True)
@@ -260,7 +220,7 @@ def _fit(base: Material, curves: Sequence[TensileCurve], names: Sequence[str],
     masks = [plastic_strain(c, base)[0] > YIELD_OFFSET for c in curves]
 
     def residuals(values: dict[str, float]) -> np.ndarray:
-        mat = with_values(base, values)
+        mat = with_jc_values(base, values)
         return np.concatenate([(model_stress_Pa(mat, c)[k] / MPA - c.stress_MPa[k])
                                for c, k in zip(curves, masks, strict=True)])
 
@@ -269,10 +229,7 @@ def _fit(base: Material, curves: Sequence[TensileCurve], names: Sequence[str],
                         xtol=1e-12, ftol=1e-12, gtol=1e-12)
     values = dict(zip(names, map(float, res.x), strict=True))
     J, r = res.jac, res.fun
-    # Sandwich covariance: the noise of tensile data grows with the stress (1 % of it in the
-    # synthetic data), which the s^2 (J'J)^-1 form would average away.
-    bread = np.linalg.pinv(J.T @ J)
-    cov = bread @ ((J * r[:, None] ** 2).T @ J) @ bread * r.size / max(1, r.size - len(names))
+    cov, bread = sandwich_covariance(J, r)
     # Sensitivity of the residuals to the earlier stages' values (forward differences).
     known = jc_values(base)
     Jq = np.empty((r.size, len(earlier)))
@@ -303,7 +260,7 @@ def fit_stage1(
     10 mm/min, 23 °C 500 mm/s). base: supplies E(T), nu, theta_melt and everything not fitted.
     """
     start = {**INITIAL, **(initial or {})}
-    T1_K, T2_K = (t.temperature_C + KELVIN for t in tests[:2])
+    T1_K, T2_K = (t.temperature_K for t in tests[:2])
     melt_K = base.johnson_cook.theta_melt_K
     if not T1_K <= theta_trans_K < T2_K < melt_K:
         raise InputError(
@@ -331,7 +288,7 @@ def fit_stage1(
         mat = mat.replace_jc(A_Pa=float(np.mean([y for y, _ in yields])))
         fit = _fit(mat, picked[0], ("B_MPa", "n"), guess, (0.0, 0.05), (1e4, 20.0),
                    ("A_MPa",))
-        mat = with_values(mat, fit.values)
+        mat = with_jc_values(mat, fit.values)
         guess = [fit.values["B_MPa"], fit.values["n"]]
     order = ["A_MPa", "B_MPa", "n"]
     # Replicates: the mean of their yield stresses, independent errors.
@@ -340,7 +297,7 @@ def fit_stage1(
     for curves, name in ((picked[1], "m"), (picked[2], "C")):
         fit = _fit(mat, curves, (name,), [start[name]], (_LOWER[name],), (_UPPER[name],),
                    order)
-        mat = with_values(mat, fit.values)
+        mat = with_jc_values(mat, fit.values)
         cov = _carry(cov, fit)
         order.append(name)
 

@@ -48,11 +48,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from calibration.errors import InputError
+from calibration.data.conditions import at_condition, crosshead_to_rate
+from calibration.data.tensile import TensileCurve
 from calibration.fe_fit import FEFitOptions, curve_task, fe_on_data, fit_fe
-from calibration.stage1 import CONDITION_TOLERANCE_C, RATE_TOLERANCE, jc_values
-from calibration.tensile_data import TensileCurve, crosshead_to_rate
-from material.params import Material
+from calibration.fitting import rms
+from material.fileio import InputError
+from material.params import Material, jc_values
 
 PEAK_SEARCH_STRAIN = 0.5  # the load maximum of the yield is before this engineering strain
 # The theta_trans-m step fits the 40 and 60 °C curves up to this engineering strain, before
@@ -119,27 +120,18 @@ class Stage2Result:
 def up_to_load_maximum(curve: TensileCurve) -> TensileCurve:
     """The curve's points up to its largest stress before PEAK_SEARCH_STRAIN."""
     early = np.flatnonzero(curve.strain <= PEAK_SEARCH_STRAIN)
-    return _first(curve, int(early[np.argmax(curve.stress_MPa[early])]) + 1)
+    return curve.points(slice(int(early[np.argmax(curve.stress_MPa[early])]) + 1))
 
 
 def up_to_strain(curve: TensileCurve, max_strain: float) -> TensileCurve:
     """The curve's points up to engineering strain ``max_strain``."""
     end = int(np.searchsorted(curve.strain, max_strain * (1 + 1e-12), side="right"))
-    return _first(curve, end)
-
-
-def _first(curve: TensileCurve, end: int) -> TensileCurve:
-    hist = curve.temperature_history_C
-    return dataclasses.replace(curve, strain=curve.strain[:end],
-                               stress_MPa=curve.stress_MPa[:end],
-                               temperature_history_C=None if hist is None else hist[:end])
+    return curve.points(slice(end))
 
 
 def curves_at(curves: Sequence[TensileCurve], temperature_C: float, mm_per_min: float
               ) -> list[TensileCurve]:
-    rate = crosshead_to_rate(mm_per_min)
-    return [c for c in curves if abs(c.temperature_C - temperature_C) <= CONDITION_TOLERANCE_C
-            and abs(c.strain_rate_per_s - rate) <= RATE_TOLERANCE * rate]
+    return at_condition(curves, temperature_C, crosshead_to_rate(mm_per_min))
 
 
 def fit_stage2(curves: Sequence[TensileCurve], start: Material, runner,
@@ -184,7 +176,7 @@ def fit_stage2(curves: Sequence[TensileCurve], start: Material, runner,
             rmse = {}
             for r, c in zip(out, picked, strict=True):
                 fe, reached = fe_on_data(r, c)
-                rmse[c.curve_id] = float(np.sqrt(np.mean((fe - c.stress_MPa)[reached] ** 2)))
+                rmse[c.curve_id] = rms([(fe - c.stress_MPa)[reached]])
             results.append(StepResult(step, ids, jc_values(material), rmse_MPa=rmse))
         say(f"{step.name}: " + ", ".join(f"{k}={results[-1].values[k]:.5g}"
                                           for k in step.free) + " FE rmse "

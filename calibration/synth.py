@@ -9,100 +9,17 @@ between points, drawn from numpy's default_rng(seed).
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from calibration.errors import InputError
-from calibration.tensile_data import (
-    GRIP_DISTANCE_MM,
-    TensileCurve,
-    crosshead_to_rate,
-    write_tensile_dataset,
-)
+from calibration.data.conditions import Condition
+from calibration.data.tensile import TensileCurve, write_tensile_dataset
+from material.fileio import InputError
 from material.params import Material
 from material.point import strain_path, uniaxial_curve
-
-KELVIN = 273.15
-
-
-@dataclass(frozen=True)
-class Condition:
-    """One test condition: initial temperature [°C] and nominal strain rate [1/s]."""
-
-    temperature_C: float
-    strain_rate_per_s: float
-    crosshead_mm_per_min: float | None = None
-    max_strain: float = 1.0
-
-    @property
-    def speed_mm_per_min(self) -> float:
-        """The crosshead speed, given or from the rate over the 22 mm grip distance."""
-        return self.crosshead_mm_per_min or self.strain_rate_per_s * 60.0 * GRIP_DISTANCE_MM
-
-    @property
-    def curve_id(self) -> str:
-        speed = (f"{self.crosshead_mm_per_min:g}mmpmin" if self.crosshead_mm_per_min
-                 else f"{self.strain_rate_per_s:.3g}ps")
-        return f"T{self.temperature_C:g}C_{speed}"
-
-
-def crosshead(temperature_C: float, mm_per_min: float, max_strain: float = 1.0) -> Condition:
-    return Condition(temperature_C, crosshead_to_rate(mm_per_min), mm_per_min, max_strain)
-
-
-# The paper's test programme (§2.3): 23 °C at 0.1–500 mm/s, and -40 to 60 °C at 10–500 mm/min.
-# Speeds between the end points are the ones §2.4 names (10, 25, 65, 180, 500 mm/min) and
-# decades of mm/s; temperatures -40, 0, 23, 40, 60 °C.
-CONDITION_SETS: dict[str, tuple[Condition, ...]] = {
-    "stage1": (crosshead(23, 10), crosshead(60, 10), crosshead(23, 500 * 60)),
-    "paper": (
-        *(crosshead(23, v * 60) for v in (0.1, 1.0, 10.0, 100.0, 500.0)),
-        *(crosshead(23, v) for v in (10, 25, 65, 180, 500)),
-        *(crosshead(t, v) for t in (-40, 0, 40, 60) for v in (10, 180, 500)),
-    ),
-    # 15 curves for the diagnosis: the rate range at 23 °C, temperatures across the
-    # order-disorder transition (23-42 °C, paper §3.3) at 10 mm/min, two faster hot tests.
-    "diagnose": (
-        *(crosshead(23, v) for v in (10, 100, 60, 600, 6000, 30000)),
-        *(crosshead(t, 10) for t in (-40, 0, 30, 35, 40, 50, 60)),
-        crosshead(40, 500), crosshead(60, 500),
-    ),
-}
-
-
-def read_conditions(spec: str) -> tuple[Condition, ...]:
-    """A named set (stage1, paper) or a CSV with temperature_C and a rate column.
-
-    CSV columns: temperature_C, strain_rate_per_s or crosshead_mm_per_min, optional max_strain.
-    """
-    if spec in CONDITION_SETS:
-        return CONDITION_SETS[spec]
-    path = Path(spec)
-    if not path.is_file():
-        raise InputError(f"{spec}: expected a condition set ({', '.join(CONDITION_SETS)}) "
-                         "or a CSV file of conditions")
-    out = []
-    with path.open(newline="") as fh:
-        rows = csv.DictReader(line for line in fh if not line.startswith("#"))
-        for line, row in enumerate(rows, start=2):
-            try:
-                temp = float(row["temperature_C"])
-                max_strain = float(row.get("max_strain") or 1.0)
-                if row.get("crosshead_mm_per_min"):
-                    out.append(crosshead(temp, float(row["crosshead_mm_per_min"]), max_strain))
-                else:
-                    out.append(Condition(temp, float(row["strain_rate_per_s"]), None, max_strain))
-            except (KeyError, TypeError, ValueError):
-                raise InputError(
-                    f"{path}:{line}: expected numbers in temperature_C and strain_rate_per_s "
-                    f"or crosshead_mm_per_min, got {dict(row)}") from None
-    if not out:
-        raise InputError(f"{path}: expected at least one condition row")
-    return tuple(out)
+from material.units import KELVIN
 
 
 def _fe_results(material: Material, conditions: Sequence[Condition], thermal: str,

@@ -8,8 +8,7 @@ fits no EOS) shows as a dash.
 
 from __future__ import annotations
 
-from calibration.stage1 import jc_values
-from material.params import Material, load
+from material.params import Material, jc_values, load
 
 LABELS = {
     "A_MPa": "A [MPa]", "B_MPa": "B [MPa]", "n": "n [-]", "m": "m [-]", "C": "C [-]",

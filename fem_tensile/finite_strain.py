@@ -87,7 +87,7 @@ def point_update_into(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent, w
     linalg3.sym_eig_into(b, lam, vecs, m)
     for a in range(3):
         values[a] = 0.5 * np.log(lam[a])
-    deps = b  # the trial strain increment eps_tr - eps_e_old (b_trial no longer needed)
+    deps = b  # the trial strain increment eps_tr - eps_e_old (b_trial is not needed after this)
     _spectral_into(values, vecs, deps)
     for i in range(3):
         for j in range(3):

@@ -13,7 +13,7 @@ diagonal slots in place (a sparse sum K + diags(M / dt^2) cost 48 ms a factoriza
 A tangent that is symmetric and positive definite (all but the rare one in a run: 114 of
 the 115 at 10 mm/min to 200 %) is factorized by a banded Cholesky (LAPACK dpbtrf) in the
 same RCM order, whose half-bandwidth is 254 on the default mesh: 74 ms against SuperLU's
-262, 6.8 ms a solve against 13, the whole run -36 % (session 16, docs/fem_tensile.md). The
+262, 6.8 ms a solve against 13, the whole run 36 % shorter (docs/fem_tensile.md). The
 band holds the lower triangle only, so a tangent is first tested for symmetry, element by
 element; an unsymmetric one, or one the Cholesky finds not positive definite (past the load
 maximum a necking specimen's can be indefinite), goes to SuperLU's pivoted LU as before.

@@ -19,9 +19,10 @@ import numpy as np
 from fem_tensile.discretization import discretize
 from fem_tensile.solver import ConvergenceError, LoadStepper, SolverOptions, StepRecord
 from fem_tensile.specimen import Specimen, dogbone, prismatic_bar
+from material.fileio import InputError
 from material.params import Material
+from material.units import ABSOLUTE_ZERO_C, KELVIN
 
-KELVIN = 273.15
 THERMAL_MODES = ("isothermal", "adiabatic", "prescribed")
 
 
@@ -37,18 +38,18 @@ class TensileCondition:
     temperature_history: tuple[tuple[float, ...], tuple[float, ...]] | None = None
 
     def __post_init__(self) -> None:
-        if not self.temperature_C > -KELVIN:
-            raise ValueError(f"temperature: expected above absolute zero (-273.15 °C), got "
-                             f"{self.temperature_C} °C")
+        if not self.temperature_C > ABSOLUTE_ZERO_C:
+            raise InputError(f"temperature: expected above absolute zero "
+                             f"({ABSOLUTE_ZERO_C:g} °C), got {self.temperature_C} °C")
         if self.thermal not in THERMAL_MODES:
-            raise ValueError(f"thermal: expected one of {THERMAL_MODES}, got {self.thermal!r}")
+            raise InputError(f"thermal: expected one of {THERMAL_MODES}, got {self.thermal!r}")
         if not self.crosshead_mm_per_min > 0:
-            raise ValueError(f"crosshead speed: expected > 0 mm/min, got "
+            raise InputError(f"crosshead speed: expected > 0 mm/min, got "
                              f"{self.crosshead_mm_per_min}")
         if not self.max_strain > 0:
-            raise ValueError(f"max strain: expected > 0, got {self.max_strain}")
+            raise InputError(f"max strain: expected > 0, got {self.max_strain}")
         if self.thermal == "prescribed" and self.temperature_history is None:
-            raise ValueError("thermal 'prescribed' needs a temperature history")
+            raise InputError("thermal 'prescribed' needs a temperature history")
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ class TensileOptions:
 
     def __post_init__(self) -> None:
         if not self.thickness_mm > 0:
-            raise ValueError(f"thickness: expected > 0 mm, got {self.thickness_mm}")
+            raise InputError(f"thickness: expected > 0 mm, got {self.thickness_mm}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,13 +83,6 @@ class TensileResult:
     fields: dict = field(default_factory=dict)  # eng strain -> meshio.Mesh
     tangent_factorizations: int = 0  # of converged and failed attempts alike
 
-    def csv(self) -> str:
-        rows = ["strain_eng,stress_eng_MPa,strain_true,stress_true_MPa,temperature_C"]
-        for e, s, et, st, T in zip(self.strain_eng, self.stress_eng_Pa, self.strain_true,
-                                   self.stress_true_Pa, self.temperature_K, strict=True):
-            rows.append(f"{e:.8g},{s / 1e6:.8g},{et:.8g},{st / 1e6:.8g},{T - KELVIN:.6g}")
-        return "\n".join(rows) + "\n"
-
 
 def _specimen(options: TensileOptions) -> Specimen:
     if options.specimen == "bar":
@@ -97,7 +91,7 @@ def _specimen(options: TensileOptions) -> Specimen:
                              n_thickness=n[2])
     if options.specimen == "dogbone":
         return dogbone(options.mesh, options.thickness_mm)
-    raise ValueError(f"specimen: expected 'dogbone' or 'bar', got {options.specimen!r}")
+    raise InputError(f"specimen: expected 'dogbone' or 'bar', got {options.specimen!r}")
 
 
 def _fields(spec: Specimen, rec: StepRecord):
@@ -115,11 +109,11 @@ def _fields(spec: Specimen, rec: StepRecord):
 
 
 def check_request(condition: TensileCondition, options: TensileOptions) -> None:
-    """ValueError for what each is valid alone but not together: a field asked for at a
+    """InputError for what each is valid alone but not together: a field asked for at a
     strain the test does not reach (refused before the run, not found missing after it)."""
     outside = [s for s in options.fields_at_strain if not 0 <= s <= condition.max_strain]
     if outside:
-        raise ValueError(f"fields at strain: expected engineering strains in [0, max strain "
+        raise InputError(f"fields at strain: expected engineering strains in [0, max strain "
                          f"{condition.max_strain:g}], got {outside[0]:g}")
 
 

@@ -166,8 +166,8 @@ class LoadStepper:
         Counts steps and Newton iterations; raises ConvergenceError with the strain reached.
         BLAS runs on one thread meanwhile: the parallel work is the Numba element kernel's,
         and OpenBLAS threads left spinning after each SuperLU call took the cores from it
-        (default mesh, 23 C, 10 mm/min to 0.3: element kernel 136 -> 89 ms per tangent,
-        49 -> 30 ms per residual, the run 49.2 -> 38.8 s on 2 cores).
+        (default mesh, 23 C, 10 mm/min to 0.3, 2 cores: with them the element kernel takes
+        136 ms per tangent and 49 per residual, without them 89 and 30 ms).
         """
         with threadpool_limits(limits=1, user_api="blas"):
             self._run(max_strain, T0_K, on_step)

@@ -1,16 +1,22 @@
-"""Numba's on-disk cache, named by a hash of the source of every package with kernels.
+"""Numba's on-disk cache, named by a hash of the code of every package with kernels.
 
 Numba drops a cached function when its own file changes, but not when a function it calls
 (compiled into it) changes in another file: edit material/extensions.py and the cached
 return map, FE element and SPH strength loop would go on running the old law. So the cache
-directory is named by a hash of all kernel sources (material, fem_tensile, sph_impact) and
-any edit starts a fresh one. It lives under $XDG_CACHE_HOME (default ~/.cache)/ionoheal;
-a NUMBA_CACHE_DIR set by the user wins. Must run before any kernel is decorated: the
-packages import it first.
+directory is named by a hash of the code of the kernel packages (material, fem_tensile,
+sph_impact) and any change of code starts a fresh one. The hash is taken over each module's
+syntax tree with docstrings removed (comments and layout are not in the tree), so editing a
+comment or a docstring keeps the cache and the forward-run cache keys built on the hash.
+Numba's own per-file check still recompiles the functions of the one file that was edited.
+
+The cache lives under $XDG_CACHE_HOME (default ~/.cache)/ionoheal/numba/<hash>; a
+NUMBA_CACHE_DIR set by the user wins. Must run before any kernel is decorated: the packages
+import it first.
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import os
 from pathlib import Path
@@ -19,13 +25,26 @@ _ROOT = Path(__file__).resolve().parent.parent
 KERNEL_PACKAGES = ("material", "fem_tensile", "sph_impact")
 
 
-def source_hash() -> str:
-    """sha256 (16 hex digits) of the kernel packages' Python sources."""
+def code_fingerprint(source: str) -> str:
+    """The code of a module as text: its syntax tree, docstrings removed, no positions."""
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef)
+                and body and isinstance(body[0], ast.Expr)
+                and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree, annotate_fields=False, include_attributes=False)
+
+
+def source_hash(root: Path = _ROOT, packages: tuple[str, ...] = KERNEL_PACKAGES) -> str:
+    """sha256 (16 hex digits) of the code of the packages' Python modules."""
     digest = hashlib.sha256()
-    for package in KERNEL_PACKAGES:
-        for path in sorted((_ROOT / package).rglob("*.py")):
-            digest.update(path.relative_to(_ROOT).as_posix().encode())
-            digest.update(path.read_bytes())
+    for package in packages:
+        for path in sorted((root / package).rglob("*.py")):
+            digest.update(path.relative_to(root).as_posix().encode())
+            digest.update(code_fingerprint(path.read_text(encoding="utf-8")).encode())
     return digest.hexdigest()[:16]
 
 

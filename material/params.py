@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,12 +24,13 @@ import tomli_w
 
 from material import extensions, layout
 from material.elasticity import p_wave_speed, youngs_modulus
+from material.fileio import InputError, atomic_write_text
+from material.units import MPA
 
 PRESET_DIR = Path(__file__).resolve().parent / "presets"
-MPA = 1e6
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter set is malformed; the message is one line naming source and key."""
 
 
@@ -246,8 +248,33 @@ def _as_list(value: object) -> list:
     return list(value) if isinstance(value, list | tuple) else [value]
 
 
-def load(name_or_path: str | Path) -> Material:
-    """A preset name (table3, table7, ...) or the path of a TOML file."""
+def load(name_or_path: str | Path, extension_specs: Sequence[str] = ()) -> Material:
+    """A preset name (table3, table7, ...) or the path of a TOML file, with the extensions of
+    ``extension_specs`` switched on (``NAME:coef=value,...``, see :func:`parse_extension`)."""
+    mat = _load(name_or_path)
+    for spec in extension_specs:
+        name, coefficients = parse_extension(spec)
+        mat = mat.with_extension(name, **coefficients)
+    return mat
+
+
+def parse_extension(spec: str) -> tuple[str, dict[str, float]]:
+    """``NAME[:coef=value,...]`` -> (name, coefficients); ParameterError naming the spec."""
+    name, _, rest = spec.partition(":")
+    if name not in extensions.REGISTRY:
+        raise ParameterError(f"--extension {spec}: expected one of "
+                             f"{', '.join(sorted(extensions.REGISTRY))}")
+    coefficients = {}
+    for pair in filter(None, rest.split(",")):
+        key, _, value = pair.partition("=")
+        try:
+            coefficients[key.strip()] = float(value)
+        except ValueError:
+            raise ParameterError(f"--extension {spec}: expected NAME:coef=value,...") from None
+    return name, coefficients
+
+
+def _load(name_or_path: str | Path) -> Material:
     path = Path(name_or_path)
     if not path.suffix and not path.exists():
         path = PRESET_DIR / f"{name_or_path}.toml"
@@ -305,10 +332,36 @@ def dumps(mat: Material, with_derived: bool = True) -> str:
     return tomli_w.dumps(doc)
 
 
-def save(mat: Material, path: str | Path) -> Path:
-    """Write the set as TOML atomically (no derived table: it is recomputed on load)."""
+def save(mat: Material, path: str | Path, source: str | None = None) -> Path:
+    """Write the set as TOML atomically (no derived table: it is recomputed on load).
+    source: where its values came from (a fit's data, SYNTHETIC where they were), written as
+    the file's ``description``, which loading ignores."""
     path = Path(path)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(dumps(mat, with_derived=False))
-    tmp.replace(path)
+    doc = to_dict(mat)
+    if source is not None:
+        doc = {"description": " ".join(source.split()), **doc}
+    atomic_write_text(path, tomli_w.dumps(doc))
     return path
+
+
+# Johnson–Cook values at the edge (MPa, K, 1/s; the keys of the TOML [johnson_cook] table and
+# of every fit's values) -> (JohnsonCook field, factor to SI).
+EDGE_UNITS = {"A_MPa": ("A_Pa", MPA), "B_MPa": ("B_Pa", MPA), "n": ("n", 1.0),
+              "m": ("m", 1.0), "C": ("C", 1.0), "theta_trans_K": ("theta_trans_K", 1.0),
+              "theta_melt_K": ("theta_melt_K", 1.0), "eps0_per_s": ("eps0_per_s", 1.0)}
+
+
+def with_jc_values(material: Material, values: dict[str, float]) -> Material:
+    """``material`` with Johnson–Cook values given in edge units (keys of EDGE_UNITS)."""
+    unknown = sorted(set(values) - set(EDGE_UNITS))
+    if unknown:
+        raise ValueError(f"Johnson–Cook values: expected keys among {sorted(EDGE_UNITS)}, "
+                         f"got {unknown}")
+    return material.replace_jc(**{EDGE_UNITS[k][0]: float(v) * EDGE_UNITS[k][1]
+                                  for k, v in values.items()})
+
+
+def jc_values(material: Material) -> dict[str, float]:
+    """The Johnson–Cook values of ``material`` in edge units (keys of EDGE_UNITS)."""
+    jc = material.johnson_cook
+    return {k: getattr(jc, name) / factor for k, (name, factor) in EDGE_UNITS.items()}

@@ -7,10 +7,10 @@ the Cauchy stress tau / J with J = exp(tr eps_e) (plastic flow is isochoric).
 Thermal modes:
 - ``isothermal``: T stays at the initial temperature;
 - ``adiabatic``: rho cp dT = beta tau d eps_p, the work integrated by the trapezoidal rule and
-  the step repeated at the updated temperature until it no longer changes (second order),
+  the step repeated at the updated temperature until it stops changing (second order),
   starting from the last step's heating (not from no heating: one or two repeats a step
-  fewer, a 1000-step curve 7.6 -> 5.1 ms; the curve moves within the iteration's own
-  tolerance, 2.5e-10 of its peak stress);
+  fewer, a 1000-step curve in 5.1 ms against 7.6; the curve moves within the iteration's
+  own tolerance, 2.5e-10 of its peak stress);
 - ``prescribed``: T follows a measured history T(strain), linearly interpolated.
 """
 
@@ -22,10 +22,13 @@ import numpy as np
 from numba import njit
 
 from material import layout
+from material.fileio import fmt_float
 from material.params import Material
 from material.return_map import update_into
+from material.units import KELVIN, MPA
 
 THERMAL_MODES = ("isothermal", "adiabatic", "prescribed")
+MAX_STEP = 1e-3  # largest model strain step along a measured curve: converged to 0.05 %
 _ISOTHERMAL, _ADIABATIC, _PRESCRIBED = range(3)
 
 
@@ -91,6 +94,16 @@ def _uniaxial_path(p, strain, dt, T0, mode, hist_strain, hist_T):
     return stress, eps_p_out, T_out
 
 
+def curve_csv(curve: PointCurve) -> str:
+    """The curve as CSV: strain, stress_MPa, plastic_strain, temperature_C (shortest floats
+    that read back exactly)."""
+    rows = ["strain,stress_MPa,plastic_strain,temperature_C"]
+    rows += [",".join(map(fmt_float, (e, s / MPA, p, t - KELVIN))) for e, s, p, t in
+             zip(curve.strain, curve.stress_Pa, curve.plastic_strain, curve.temperature_K,
+                 strict=True)]
+    return "\n".join(rows) + "\n"
+
+
 def strain_path(max_strain: float, n_steps: int = 1000, unload_to: float | None = None
                 ) -> np.ndarray:
     """Axial log strain from 0 to max_strain in n_steps, optionally back down to unload_to."""
@@ -148,3 +161,52 @@ def uniaxial_curve(
         material.packed(), strain, dt, float(temperature_K), mode, hist_strain, hist_T
     )
     return PointCurve(strain, stress, eps_p, T, np.cumsum(dt))
+
+
+def cut_path(strain: np.ndarray, max_step: float = MAX_STEP) -> tuple[np.ndarray, np.ndarray]:
+    """A model strain path through a curve's strains, each interval cut into steps of at
+    most ``max_step``, from zero; and the path index of each of the curve's points (repeated
+    strains share one)."""
+    unique, index = np.unique(strain, return_inverse=True)
+    if unique[0] > 0.0:  # the model starts stress-free: give it the origin the curve left out
+        unique, index = np.concatenate([[0.0], unique]), index + 1
+    # 1e-9: 0.005 / 0.001 is 5.000000000000001 in floating point, and must give 5 steps
+    cuts = np.maximum(1, np.ceil(np.diff(unique) / max_step - 1e-9).astype(int))
+    pieces = [np.linspace(a, b, k + 1)[:-1] for a, b, k in zip(unique[:-1], unique[1:], cuts,
+                                                                 strict=True)]
+    at = np.concatenate([[0], np.cumsum(cuts)])
+    return np.concatenate([*pieces, unique[-1:]]), at[index]
+
+
+@dataclass(frozen=True, eq=False)  # eq=False: generated __eq__ on arrays would raise
+class CurvePath:
+    """The material point along a measured curve: the model path through the curve's true
+    (log) strains, cut by :func:`cut_path`, and the path index of each data point.
+
+    time_s: the times of the path's points when the rate is not constant (a dog-bone pulled
+    at constant crosshead speed), else None.
+    """
+
+    strain: np.ndarray  # the data points' true strains
+    path: np.ndarray
+    pick: np.ndarray
+    time_s: np.ndarray | None = None
+
+    @classmethod
+    def through(cls, strain: np.ndarray, max_step: float = MAX_STEP) -> CurvePath:
+        strain = np.asarray(strain, dtype=float)
+        return cls(strain, *cut_path(strain, max_step))
+
+    def run(self, material: Material, temperature_K: float, strain_rate_per_s: float,
+            thermal: str = "isothermal", measured_T_K: np.ndarray | None = None) -> PointCurve:
+        """The response at the data points. measured_T_K: the specimen temperature measured
+        at each data point; when given it drives the temperature (``thermal`` is then
+        "prescribed")."""
+        history = None
+        if measured_T_K is not None:
+            thermal, history = "prescribed", (self.strain, measured_T_K)
+        res = uniaxial_curve(material, temperature_K, strain_rate_per_s, self.path, thermal,
+                             history, time_s=self.time_s)
+        k = self.pick
+        return PointCurve(res.strain[k], res.stress_Pa[k], res.plastic_strain[k],
+                          res.temperature_K[k], res.time_s[k])

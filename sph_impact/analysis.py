@@ -104,12 +104,33 @@ def _extent_and_foot_radius(state: State, wall: np.ndarray, axis_xy: tuple[float
     return float(np.ptp(height)), float(r[bottom].max())
 
 
+def energies(state: State) -> dict[str, float]:
+    """Energy accounts [J] at t^{n+1}; balance = total - initial - boundary work."""
+    v = velocity_at_step(state)
+    ke = 0.5 * float(np.sum(state.m * np.sum(v * v, axis=1)))
+    if state.sphere is not None:
+        vs = sphere_velocity_at_step(state)
+        ke += 0.5 * state.sphere.mass * float(vs @ vs)
+    return {"kinetic_J": ke, "internal_J": float(state.m @ state.e),
+            "plastic_work_J": float(state.m @ state.w_p),
+            "friction_heat_J": state.heat_friction, "contact_J": state.energy_contact,
+            "boundary_work_J": state.work_boundary}
+
+
+def total_energy_J(en: dict[str, float]) -> float:
+    """The energy the balance keeps: kinetic, internal and contact."""
+    return en["kinetic_J"] + en["internal_J"] + en["contact_J"]
+
+
+def balance_percent(en: dict[str, float], initial_J: float) -> float:
+    """Energy balance error [%]: total - initial - boundary work, over the initial total."""
+    return 100.0 * (total_energy_J(en) - initial_J - en["boundary_work_J"]) / initial_J
+
+
 def result(case: ImpactCase, state: State, initial: State, meta: dict,
            axis_xy: tuple[float, float]) -> dict:
-    from sph_impact.run import _total, energies
-
     en = energies(state)
-    balance = 100.0 * (_total(en) - meta["e0"] - en["boundary_work_J"]) / meta["e0"]
+    balance = balance_percent(en, meta["e0"])
     out = {"case": case.name, "particles": state.n, "steps": state.step,
            "end_time_us": state.t * 1e6, "spacing_mm": state.dx * 1e3,
            "energy": {**en, "initial_total_J": meta["e0"], "balance_error_percent": balance},

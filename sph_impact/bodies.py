@@ -15,6 +15,7 @@ import numpy as np
 
 from material import layout
 from material.elasticity import moduli
+from material.fileio import InputError
 from material.params import Material
 from material.thermal import energy_from_temperature
 from sph_impact import kernels
@@ -52,7 +53,7 @@ def _counts(body: Body, dx: float) -> tuple[int, int, int]:
 
 
 def check_resolution(case: ImpactCase) -> None:
-    """ValueError naming the case, the body and the dimension where the spacing leaves
+    """InputError naming the case, the body and the dimension where the spacing leaves
     fewer than MIN_PARTICLES_ACROSS particles, or clamps a whole plate at its edges."""
     dx = case.spacing_m
     h = case.numerics.h_over_dx * dx
@@ -62,14 +63,14 @@ def check_resolution(case: ImpactCase) -> None:
         (what, size), n = min(zip(_extents(b), _counts(b, dx), strict=True),
                               key=lambda pair: pair[0][1])  # the thinnest dimension
         if n < MIN_PARTICLES_ACROSS:
-            raise ValueError(
+            raise InputError(
                 f"{case.source}: spacing_mm: expected at most "
                 f"{size / MIN_PARTICLES_ACROSS / 1e-3:g} ({MIN_PARTICLES_ACROSS} particles "
                 f"across the {size / 1e-3:g} mm {what} of body '{b.name}'), got "
                 f"{dx / 1e-3:g} ({n} particle)")
         if b.encastre == "edges" and _clamped(b, body_points(b, dx), dx, h).all():
             layers = math.ceil(kernels.SUPPORT * h / dx - 1e-9)
-            raise ValueError(
+            raise InputError(
                 f"{case.source}: spacing_mm: expected a smaller spacing than {dx / 1e-3:g}: "
                 f"the encastre edges of body '{b.name}' ({layers} layers, a kernel support, "
                 f"at each lateral face) clamp every particle of it")
@@ -107,7 +108,7 @@ def _clamped(body: Body, pts: np.ndarray, dx: float, h: float) -> np.ndarray:
 
 
 def build_state(case: ImpactCase) -> State:
-    """The initial state of a case (ValueError first where its resolution is degenerate)."""
+    """The initial state of a case (InputError first where its resolution is degenerate)."""
     check_resolution(case)
     num_cfg = case.numerics
     dx = case.spacing_m

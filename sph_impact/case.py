@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from material import params
+from material.fileio import InputError
 from sph_impact.kernels import NAMES as KERNEL_NAMES
 
 MATERIAL_DIR = Path(__file__).resolve().parent / "materials"
@@ -112,7 +113,7 @@ class ImpactCase:
 
 
 def _fail(source: str, key: str, expected: str, got: object) -> None:
-    raise ValueError(f"{source}: {key}: expected {expected}, got {got!r}")
+    raise InputError(f"{source}: {key}: expected {expected}, got {got!r}")
 
 
 def _positive(value: object, source: str, key: str) -> float:
@@ -170,7 +171,7 @@ def _body(doc: dict, k: int, base: Path | None, source: str) -> Body:
         _fail(source, f"{pre}.kind", f"one of {KINDS}", kind)
     for key in ("material",) + _NEEDS[kind]:
         if key not in doc:
-            raise ValueError(f"{source}: {pre}.{key}: missing")
+            raise InputError(f"{source}: {pre}.{key}: missing")
     if "velocity_km_s" in doc and "velocity_m_s" in doc:
         _fail(source, f"{pre}.velocity_km_s", "one of velocity_km_s or velocity_m_s", "both")
     velocity = (0.0, 0.0, 0.0)
@@ -242,7 +243,7 @@ def from_dict(doc: dict, source: str, base: Path | None = None) -> ImpactCase:
             _fail(source, key, f"one of {sorted(_TOP_KEYS)}", key)
     for key in ("spacing_mm", "end_time_us", "body"):
         if key not in doc:
-            raise ValueError(f"{source}: {key}: missing")
+            raise InputError(f"{source}: {key}: missing")
     if not isinstance(doc["body"], list) or not doc["body"]:
         _fail(source, "body", "one or more [[body]] tables", doc["body"])
     bodies = tuple(_body(b, k, base, source) for k, b in enumerate(doc["body"]))
@@ -290,14 +291,14 @@ def from_dict(doc: dict, source: str, base: Path | None = None) -> ImpactCase:
 
 
 def load_case(path: str | Path) -> ImpactCase:
-    """Read a TOML case file; errors are ValueError with one line naming file and key."""
+    """Read a TOML case file; errors are InputError with one line naming file and key."""
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"{path}: file not found")
+        raise InputError(f"{path}: file not found")
     try:
         doc = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: not valid TOML: {exc}") from None
+        raise InputError(f"{path}: not valid TOML: {exc}") from None
     return from_dict(doc, str(path), path.parent)
 
 
@@ -305,7 +306,7 @@ def load_case(path: str | Path) -> ImpactCase:
 
 PLATE_MM = 12.0  # in-plane plate size; docs/sph.md, "Plate size", gives the sensitivity run
 TAYLOR_D0_MM, TAYLOR_L0_MM, TAYLOR_T0_K = 7.62, 25.4, 295.0  # validation.md §C
-TAYLOR_END_US = 80.0  # §C's bar has stopped deforming by then (docs/sph.md, session 6)
+TAYLOR_END_US = 80.0  # the bar has stopped deforming by then (docs/sph.md)
 
 
 def default_impact_spacing_mm(thickness_mm: float, projectile_diameter_mm: float) -> float:
@@ -349,8 +350,8 @@ TAYLOR_NUMERICS = Numerics(av_alpha=0.5, av_beta=0.5, artificial_stress_eps=0.0)
 # The bar meets the anvil with the code's one contact law, CONTACT_FRICTION (the case files'
 # default for rigid surfaces, the paper's §2.5 value): the experiments fired dry copper
 # at a hardened steel anvil, and a frictionless wall lets the lip slide out freely (its foot
-# grew with resolution, +18 % at D/16). Decided in session 11 on those grounds; it moves the
-# foot to within 8 % and the length 0.6-1.8 points further off at D/16 (docs/sph.md, Taylor bar).
+# grew with resolution, +18 % at D/16). With the friction the foot is within 8 % and the
+# length 0.6-1.8 points further off at D/16 (docs/validation.md, Taylor bar).
 TAYLOR_WALL_FRICTION = CONTACT_FRICTION
 
 

@@ -12,7 +12,7 @@ sweep 1, at x^{n+1/2} with v^{n+1/2}:
   constitutive update sees the same gradient, so the plastic work is part of the work the
   forces did.
   Why not the corrected gradient L = G B^-1, B_i = sum_j m_j (x_j - x_i) (x) grad_i W_ij
-  (Randles & Libersky 1996; used here until session 12): in the constitutive update alone it
+  (Randles & Libersky 1996): in the constitutive update alone it
   made the plastic work exceed all the work the forces had done (101 J in a Taylor bar that
   took 88 J, D/8 at 130 m/s), so beta times it heated the material beyond its energy; in the
   momentum equation too (Bonet & Lok 1999, consistent again) test 1 ran away at 0.25 mm
@@ -25,9 +25,9 @@ sweep 2, at x^{n+1} with sigma^{n+1}:
 Both sweeps run over half lists (neighbours.py): a pair's term is computed once and given to
 both particles, in slabs that no two threads write at once (no atomics).
 
-Each particle's pairs go through three stages (session 16; sweep 1 -31 %, sweep 2 -35 %
-on the bench case, 57 -> 42 ns per pair-step on two threads): _gather copies what the pair
-needs from its neighbour into a column of a per-thread buffer, keeping the pairs inside the
+Each particle's pairs go through three stages (sweep 1 31 % and sweep 2 35 % faster on the
+bench case than one loop, 42 ns per pair-step on two threads against 57): _gather copies what
+the pair needs from its neighbour into a column of a per-thread buffer, keeping the pairs inside the
 support; _pair_terms does the arithmetic that reads no neighbour array (the square root,
 the kernel, the divisions) on those columns, a loop that LLVM runs on SIMD lanes; the
 sweep's own stage forms the tensor products and gives them to i and j. In one loop the
@@ -42,7 +42,7 @@ from sph_impact.kernels import SUPPORT, shape, sigma
 from sph_impact.neighbours import wrap
 from sph_impact.viscosity import monaghan_pi
 
-# The pair loops may fuse a * b + c into one FMA instruction (-7 % per sweep, session 13);
+# The pair loops may fuse a * b + c into one FMA instruction (7 % off each sweep);
 # no other fast-math licence: NaN and inf must survive to the fault checks (run.py).
 CONTRACT = {'contract'}
 
@@ -61,8 +61,8 @@ def _in_tension(R, i):
     """Whether particle i carries artificial stress (R_i != 0: a tensile principal stress).
     Particles in compression do not (39 % of the bench case's after 30 steps), and a pair
     with R_i = R_j = 0 adds exactly zero to either sweep's artificial-stress terms, so both
-    pair loops skip them (bit-identical results; sweep 2 -7 % on the bench case, session 10;
-    sweep 1 -11 % in session 13, once its other per-pair costs had shrunk)."""
+    pair loops skip them (bit-identical results; sweep 2 7 % and sweep 1 11 % faster on the
+    bench case)."""
     return (R[i, 0, 0] != 0.0 or R[i, 1, 1] != 0.0 or R[i, 2, 2] != 0.0
             or R[i, 0, 1] != 0.0 or R[i, 0, 2] != 0.0 or R[i, 1, 2] != 0.0)
 

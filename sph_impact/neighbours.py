@@ -9,8 +9,8 @@ has moved more than half the skin since the last build, so a list stays exact fo
 inside the kernel support. A rebuild scans the stencil once, not twice (count, then store):
 each particle stores into room sized by its count in the last build, and the rooms are
 closed up in place (``_lists``); the lists' buffer is kept from build to build, so a rebuild
-allocates no list memory (session 15: the build 22-26 -> 17-18 ms on the bench case, the
-marginal memory 956 -> 800 B per particle).
+allocates no list memory (a build takes 17-18 ms on the bench case against 22-26 for count
+then store, the marginal memory 800 B per particle against 956).
 
 The sort runs layer by layer along the longest non-periodic axis; ``slabs`` cuts the sorted
 order into runs of whole layers, each at least REACH layers deep. A pair (i, j) of a half list

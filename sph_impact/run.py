@@ -18,12 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from sph_impact import output
+from material.fileio import InputError
+from sph_impact import analysis, output
 from sph_impact.bodies import build_state
 from sph_impact.case import ImpactCase
 from sph_impact.integrator import time_step
-from sph_impact.state import State, from_arrays, sphere_velocity_at_step, to_arrays
-from sph_impact.state import velocity_at_step as v_step
+from sph_impact.state import State, from_arrays, to_arrays
 from sph_impact.step import initialize, step
 
 HISTORY = ["time_us", "projectile_velocity_km_s", "kinetic_J", "internal_J", "plastic_work_J",
@@ -41,23 +41,6 @@ def fingerprint(case: ImpactCase) -> str:
 
     return hashlib.sha256(repr(dataclasses.replace(case, end_time_s=0.0, source="")).encode()
                           ).hexdigest()[:16]
-
-
-def energies(state: State) -> dict[str, float]:
-    """Energy accounts [J] at t^{n+1}; balance = total - initial - boundary work."""
-    v = v_step(state)
-    ke = 0.5 * float(np.sum(state.m * np.sum(v * v, axis=1)))
-    if state.sphere is not None:
-        vs = sphere_velocity_at_step(state)
-        ke += 0.5 * state.sphere.mass * float(vs @ vs)
-    return {"kinetic_J": ke, "internal_J": float(state.m @ state.e),
-            "plastic_work_J": float(state.m @ state.w_p),
-            "friction_heat_J": state.heat_friction, "contact_J": state.energy_contact,
-            "boundary_work_J": state.work_boundary}
-
-
-def _total(en: dict[str, float]) -> float:
-    return en["kinetic_J"] + en["internal_J"] + en["contact_J"]
 
 
 def _domain(case: ImpactCase, state: State) -> np.ndarray:
@@ -139,8 +122,6 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
     resume: continue from DIR/checkpoint.npz (an error if it is of another case)."""
     from tqdm import tqdm
 
-    from sph_impact import analysis
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     ckpt = out_dir / "checkpoint.npz"
@@ -148,13 +129,15 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
     if resume and ckpt.exists():
         state, meta = _load(ckpt)
         if meta["fingerprint"] != fp:
-            raise ValueError(f"{ckpt}: checkpoint is of another case than {case.source}")
+            raise InputError(f"checkpoint is of another case than {case.source}",
+                             file=str(ckpt))
         initial = build_state(case)  # the reference state of the measurements
     else:
         state = build_state(case)
         initial = None
         initialize(state)
-        meta = {"history": [], "e0": _total(energies(state)), "frame": 0,
+        meta = {"history": [], "e0": analysis.total_energy_J(analysis.energies(state)),
+                "frame": 0,
                 "domain": _domain(case, state), "fingerprint": fp}
     if initial is None:
         from sph_impact.state import copy
@@ -179,8 +162,8 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
             dt = min(time_step(state, state.omega_contact), end - state.t)
             step(state, dt)
             bar.update(dt * 1e6)
-            en = energies(state)
-            balance = 100.0 * (_total(en) - meta["e0"] - en["boundary_work_J"]) / meta["e0"]
+            en = analysis.energies(state)
+            balance = analysis.balance_percent(en, meta["e0"])
             check(state, out_dir, meta, balance, nc.max_energy_error_percent)
             if state.step % nc.history_every == 0 or state.t >= end * (1 - 1e-12):
                 meta["history"].append(_history_row(state, initial, case, en, balance, axis_xy))
@@ -202,7 +185,6 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
 
 def _history_row(state: State, initial: State, case: ImpactCase, en: dict, balance: float,
                  axis_xy: tuple[float, float]) -> list[float]:
-    from sph_impact import analysis
 
     v_proj = analysis.projectile_velocity(state, case)
     area = analysis.through_hole_area(state, initial, case, axis_xy) \

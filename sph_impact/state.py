@@ -98,8 +98,8 @@ class State:
 
     def permute(self, order: np.ndarray) -> None:
         """Reorder every particle field by ``order`` (np.take along the particle axis: 4-5x
-        faster than fancy indexing for the (n, 3) and (n, 3, 3) fields, 6 -> 2 ms a
-        rebuild on the bench case)."""
+        faster than fancy indexing for the (n, 3) and (n, 3, 3) fields: 2 ms a rebuild on the
+        bench case against 6)."""
         for name in PARTICLE_FIELDS:
             setattr(self, name, np.take(getattr(self, name), order, axis=0))
 

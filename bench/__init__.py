@@ -1,1 +1,0 @@
-"""Benchmarks and reference solutions (run as scripts; importable for the tests)."""

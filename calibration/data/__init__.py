@@ -1,0 +1,1 @@
+"""The data calibration and diagnosis read: tensile datasets and test conditions."""

@@ -1,0 +1,142 @@
+"""The FE tensile model — homogeneous bar against the material point, small-strain
+stiffness, mesh convergence, 200 % strain on the dog-bone, adiabatic self-heating."""
+
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
+from unittest import mock
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from fem_tensile import SolverOptions, TensileCondition, TensileOptions, run_tensile
+from material.point import uniaxial_curve
+
+KELVIN = 273.15
+BAR = TensileOptions(specimen="bar")
+L_BAR = 22e-3
+
+
+def _point_on_fe_steps(mat, result, speed_mm_per_min, thermal):
+    """The material-point curve on the FE's own strain-time points: the homogeneous bar's
+    true strain rate v / L(t) decays at constant crosshead speed."""
+    strain = result.strain_true
+    time = L_BAR * (np.exp(strain) - 1) / (speed_mm_per_min * 1e-3 / 60)
+    return uniaxial_curve(mat, 296.15, 1.0, strain, thermal, time_s=time)
+
+
+@pytest.mark.parametrize(("thermal", "speed", "rtol"), [
+    # Isothermal: same law, same increments -> only solver tolerances remain.
+    ("isothermal", 10.0, 1e-6),
+    # Adiabatic: the FE lags T by one step (the point driver iterates it), ~0.1 %.
+    ("adiabatic", 500 * 60.0, 5e-3),
+])
+def test_prismatic_bar_reproduces_material_point_curve(table7, thermal, speed, rtol) -> None:
+    r = run_tensile(table7, TensileCondition(23.0, speed, np.e - 1.0, thermal), BAR)
+    assert r.completed, r.message
+    assert r.strain_true[-1] == pytest.approx(1.0, rel=1e-9)  # homogeneous: ln(L/L0)
+    ref = _point_on_fe_steps(table7, r, speed, thermal)
+    np.testing.assert_allclose(r.stress_true_Pa[1:], ref.stress_Pa[1:], rtol=rtol)
+    if thermal == "adiabatic":
+        assert r.temperature_K[-1] - 296.15 > 10.0  # the effect is there: > 10 K of heating
+        np.testing.assert_allclose(r.temperature_K, ref.temperature_K, atol=0.05)
+
+
+def test_prismatic_bar_with_small_steps_converges_to_the_fine_point_curve(table7) -> None:
+    # Independent of the step: FE with 0.25 % steps against a 4000-step point curve.
+    opts = TensileOptions(specimen="bar", solver=SolverOptions(first_step_strain=0.0025,
+                                                               max_step_strain=0.0025))
+    r = run_tensile(table7, TensileCondition(23.0, 500 * 60.0, 1.0, "adiabatic"), opts)
+    eps = np.linspace(0, np.log(2.0), 4001)
+    time = L_BAR * (np.exp(eps) - 1) / (500e-3)
+    ref = uniaxial_curve(table7, 296.15, 1.0, eps, "adiabatic", time_s=time)
+    stress = np.interp(r.strain_true[1:], ref.strain, ref.stress_Pa)
+    np.testing.assert_allclose(r.stress_true_Pa[1:], stress, rtol=5e-3)
+
+
+@pytest.fixture(scope="module")
+def dogbone_runs(table7):
+    """The expensive dog-bone runs, shared by the tests below, on two processes of one Numba
+    thread each: SuperLU is serial, so one process on two threads leaves a core idle most of
+    the time. NUMBA_NUM_THREADS must be in the environment the children start with (read at
+    import); without it the two children ran two threads each and gained only 9 %."""
+    # 500 mm/s passes the snap-back of its thermally softening neck at ~1.56 by inertia
+    # (quasi-static, Newton stops there; docs/fem_tensile.md).
+    # Mesh convergence is checked at 100 mm/min: above the rate kink at eps0 (10 mm/min sits
+    # on it), the fine mesh's yield corner costs half the solver work (docs/STATUS.md, issue
+    # 3); docs/fem_tensile.md has the 10 mm/min table from bench/tensile_convergence.py.
+    runs = (("fine_100", 100.0, "fine", 1.5),  # compared at 1.5; the longest runs first
+            ("default_10", 10.0, "default", 2.0),
+            ("default_500s", 500 * 60.0, "default", 2.0),
+            ("default_100", 100.0, "default", 1.5))
+    with (mock.patch.dict(os.environ, {"NUMBA_NUM_THREADS": "1"}),
+          ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool):
+        futures = {key: pool.submit(run_tensile, table7,
+                                    TensileCondition(23.0, speed, strain, "adiabatic"),
+                                    TensileOptions(mesh=mesh))
+                   for key, speed, mesh, strain in runs}
+        return {key: f.result() for key, f in futures.items()}
+
+
+@pytest.mark.parametrize(("key", "strain"), [("default_10", 2.0), ("default_500s", 2.0)])
+def test_dogbone_reaches_its_strain(dogbone_runs, key, strain) -> None:
+    r = dogbone_runs[key]
+    assert r.completed, r.message
+    assert r.strain_eng[-1] == pytest.approx(strain)
+    # cold drawing: a load drop after the yield peak, then the neck hardens again
+    peak = np.argmax(r.stress_eng_Pa[r.strain_eng < 0.5])
+    assert r.stress_eng_Pa[peak:][r.strain_eng[peak:] < 0.5].min() < r.stress_eng_Pa[peak]
+
+
+def test_mesh_convergence_of_engineering_stress_at_150_percent(dogbone_runs) -> None:
+    coarse, fine = dogbone_runs["default_100"], dogbone_runs["fine_100"]
+    assert coarse.completed and fine.completed, (coarse.message, fine.message)
+    s_default = np.interp(1.5, coarse.strain_eng, coarse.stress_eng_Pa)
+    s_fine = np.interp(1.5, fine.strain_eng, fine.stress_eng_Pa)
+    assert abs(s_default / s_fine - 1) < 0.02
+
+
+def _adiabatic_estimate_K(mat, T0, eps_p, rate):
+    """Homogeneous bar, adiabatic: rho cp dT = beta R h(eps_p) g(T) d eps_p with the JC
+    hardening h, rate factor R at the nominal rate and thermal factor g, separable:
+    int_T0^T dT'/g(T') = beta R / (rho cp) (A eps + B eps^(n+1) / (n+1))."""
+    jc = mat.johnson_cook
+    R = 1 + jc.C * np.log(rate / jc.eps0_per_s)
+    work = R * (jc.A_Pa * eps_p + jc.B_Pa * eps_p ** (jc.n + 1) / (jc.n + 1))
+    k = 0.9 / (950 * 2300)
+
+    def g(T):
+        theta = np.clip((T - jc.theta_trans_K) / (jc.theta_melt_K - jc.theta_trans_K), 0, 1)
+        return 1 - theta**jc.m
+
+    lo, hi = T0, jc.theta_melt_K - 1e-6  # g(theta_melt) = 0: the integral diverges there
+    for _ in range(60):  # bisection on the separable integral
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if quad(lambda t: 1 / g(t), T0, mid)[0] < k * work else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def test_gauge_temperature_at_500_mm_per_s_matches_adiabatic_estimate(dogbone_runs,
+                                                                      table7) -> None:
+    # at 150 %, before the neck's thermal collapse at ~156 % (docs/fem_tensile.md)
+    r = dogbone_runs["default_500s"]
+    eps_p = np.interp(1.5, r.strain_eng, r.plastic_strain_gauge)
+    estimate = _adiabatic_estimate_K(table7, 296.15, eps_p, 500 / 22)
+    T_fe = np.interp(1.5, r.strain_eng, r.temperature_K)
+    assert T_fe - 296.15 == pytest.approx(estimate - 296.15, rel=0.10)
+    # the paper measured 32 °C at this rate (§3.2), with heat loss to the air: same order
+    assert 28.0 < T_fe - KELVIN < 60.0
+
+
+def test_inertia_leaves_the_steady_curve_unchanged(table7) -> None:
+    # At 500 mm/s, the fastest test, before the neck's snap-back: the inertia force M a is
+    # ~0 where the motion is steady (measured 3e-6 relative on the default mesh to 140 %).
+    runs = [run_tensile(table7, TensileCondition(23.0, 500 * 60.0, 1.0, "adiabatic"),
+                        TensileOptions(mesh="coarse", solver=SolverOptions(inertia=inertia)))
+            for inertia in (True, False)]
+    assert all(r.completed for r in runs)
+    dynamic, static = runs
+    strain = static.strain_eng[1:]
+    np.testing.assert_allclose(np.interp(strain, dynamic.strain_eng, dynamic.stress_eng_Pa),
+                               static.stress_eng_Pa[1:], rtol=2e-5)
