@@ -14,6 +14,7 @@ import numpy as np
 
 from fem_tensile import TensileCondition, TensileOptions, run_tensile
 from material import params
+from material.units import KELVIN
 
 STRAINS = (0.1, 0.5, 1.0, 1.5, 2.0)
 
@@ -34,7 +35,7 @@ def main() -> None:
             "wall_s": round(r.wall_s, 1),
             "stress_eng_MPa": [float(np.interp(e, r.strain_eng, r.stress_eng_Pa) / 1e6)
                                for e in STRAINS],
-            "gauge_T_end_C": float(r.temperature_K[-1] - 273.15),
+            "gauge_T_end_C": float(r.temperature_K[-1] - KELVIN),
         }
     if args.json:
         print(json.dumps({"strains": STRAINS, "meshes": rows}))

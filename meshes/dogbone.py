@@ -41,7 +41,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import math
-import os
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, fields, replace
@@ -49,6 +48,8 @@ from pathlib import Path
 
 import gmsh
 import numpy as np
+
+from material.fileio import atomic_path
 
 MESH_DIR = Path(__file__).resolve().parent
 MM = 1.0e-3  # m per mm: the .msh coordinates are in metres
@@ -326,8 +327,6 @@ def build_mesh(
     spec = _level_spec(level)
     path = Path(path) if path is not None else MESH_DIR / mesh_filename(level, geometry)
     path.parent.mkdir(parents=True, exist_ok=True)
-    # gmsh picks the format from the extension, so the temporary file keeps ".msh"
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.msh")
     options = {
         "Mesh.MshFileVersion": 4.1,
         "Mesh.Binary": 0,
@@ -340,10 +339,10 @@ def build_mesh(
             _build_model(geometry, spec)
             gmsh.model.mesh.generate(3)
             _check_mesh(spec)
-            gmsh.write(str(tmp))
-            tmp.replace(path)
+            # gmsh picks the format from the extension: the temporary path keeps ".msh"
+            with atomic_path(path) as tmp:
+                gmsh.write(str(tmp))
         finally:
-            tmp.unlink(missing_ok=True)
             gmsh.model.remove()
     return path
 

@@ -16,25 +16,16 @@ import csv
 import io
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 from scipy import ndimage
 
+from material.fileio import atomic_path, atomic_write_bytes
 from sph_impact.state import State, velocity_at_step
 
 COVER = 0.75  # disc radius of a particle in the coverage grid, in dx
 GRID = 0.25  # grid cell, in dx
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 def write_json(path: Path, doc: dict) -> None:
@@ -67,9 +58,8 @@ def write_vtu(path: Path, state: State) -> None:
             "body": state.body.astype(np.int32), "particle_id": state.pid.astype(np.int64),
         },
     )
-    tmp = path.with_name(path.name + ".tmp")
-    meshio.write(tmp, mesh, file_format="vtu")
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        meshio.write(tmp, mesh, file_format="vtu")
 
 
 def section_png(path: Path, state: State, title: str, axis_xy: tuple[float, float],

@@ -1,5 +1,5 @@
-"""End to end (SPH benchmark): bench/sph.py prints the issue's figures as JSON, its phase
-split adds up to the step, and a bad option is one line, not a traceback."""
+"""End to end (SPH benchmark): bench/sph.py prints its figures as JSON, its timed phases
+do not overlap and cover the step, and a bad option is one line, not a traceback."""
 
 import json
 import subprocess
@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parents[2]
 BENCH = ROOT / "bench" / "sph.py"
 
 
-def test_bench_json_has_the_figures_and_phases_that_add_up() -> None:
+def test_bench_json_has_the_figures_and_phases_that_cover_the_step() -> None:
     out = subprocess.run([sys.executable, str(BENCH), "--spacing-mm", "1.0", "--steps", "3",
                           "--warmup", "1", "--phases", "--json"],
                          capture_output=True, text=True, check=True, cwd=ROOT)
@@ -22,6 +22,6 @@ def test_bench_json_has_the_figures_and_phases_that_add_up() -> None:
     ms = r["phase_ms_per_step"]
     assert set(ms) == {"lists", "sweep1", "update", "sweep2", "other"}
     assert all(ms[k] > 0 for k in ("sweep1", "update", "sweep2"))
-    # the timed phases are parts of the step: together they are its wall time
-    assert abs(sum(ms.values()) - r["wall_s"] / r["steps"] * 1e3) < 1e-6
+    # "other" is the step's wall time less the timed phases: the timers must not overlap
+    # (other >= 0) and must cover the step's work (other under half of it)
     assert 0 <= ms["other"] < 0.5 * r["wall_s"] / r["steps"] * 1e3

@@ -2,9 +2,9 @@
 
 The data are ionoheal/data/reference (SYNTHETIC: the Table 7 set through the default-mesh FE
 dog-bone, adiabatic, 1 % noise, ionoheal/data/reference/README.md); the fits run the coarse
-mesh from the paper's Table 3 (n 40 % off, m 19 %, theta_trans 7 K), on two Dask workers, as
-a user would. The tests take subsets of the 22 curves so that the suite can afford them;
-bench/calibrate.py runs stage 2 on the whole dataset.
+mesh from starts off Table 7 in every value, on two Dask workers, as a user would. The tests
+take subsets of the 22 curves so that the suite can afford them; bench/calibrate.py runs
+stage 2 on the whole dataset.
 """
 
 from __future__ import annotations
@@ -24,12 +24,16 @@ from calibration.stage2 import (
 )
 from ionoheal.demo import REFERENCE_DATA
 from material import params
-from material.params import jc_values
+from material.params import jc_values, with_jc_values
+from tests.far_start import far_start
 
 REFERENCE = REFERENCE_DATA
 # Settled at moves of 0.5 % and 0.25 K (defaults 0.1 %, 0.05 K): six times inside the 3 % and
 # 2 K asserted, and three FE iterations fewer per step in CI.
 CI_OPTIONS = FEFitOptions(mesh="coarse", rtol=5e-3, theta_tol_K=0.25)
+TABLE7 = params.load("table7")
+# the stage-1 set's E(T), nu, theta_melt and eps0, with Johnson–Cook values far from Table 7's
+START_STAGE2 = with_jc_values(params.load("table3"), far_start(TABLE7, 11))
 
 
 def _reference(conditions: tuple[tuple[float, float], ...]):
@@ -38,37 +42,36 @@ def _reference(conditions: tuple[tuple[float, float], ...]):
 
 
 def _assert_recovers_table7(values: dict[str, float]) -> None:
-    truth = jc_values(params.load("table7"))
+    truth = jc_values(TABLE7)
     for key in ("A_MPa", "B_MPa", "n", "C", "m"):  # the target: 3 % and 2 K
         assert values[key] == pytest.approx(truth[key], rel=0.03), key
     assert values["theta_trans_K"] == pytest.approx(truth["theta_trans_K"], abs=2.0)
 
 
-def test_stage2_from_table3_recovers_table7_on_fe_data(tmp_path) -> None:
+def test_stage2_from_far_in_every_value_recovers_table7_on_fe_data(tmp_path) -> None:
     """The tuning steps of the §2.4 sequence (the comparisons change no value) on six
     curves: the 23 °C yields at 60, 500 and 600 mm/min and 500 mm/s for A and C, 500 mm/min
-    for B and n, 40 and 60 °C at 10 mm/min (to strain 0.8) for theta_trans and m. Measured:
-    A -0.73 %, B -0.69 %, n -0.25 %, C +1.44 %, m -0.46 %, theta_trans +0.22 K,
-    29 FE runs, 187 s (with the default tolerances: C +2.1 %, 53 runs, 306 s); on all 22
-    curves (bench/calibrate.py) C is within 0.26 %: four yields pin C less well than ten."""
+    for B and n, 40 and 60 °C at 10 mm/min (to strain 0.8) for theta_trans and m; from a
+    start off Table 7 in every value (tests/far_start.py, draw 11: A -10.6 %, B -13 %,
+    n +28.6 %, C -11.4 %, m +12.6 %, theta_trans +7.8 K), not from Table 3, which has Table 7's
+    A and C already (docs/calibration.md has the measured values)."""
     curves = _reference(((23, 60.0), (23, 600.0), (23, 30000.0), (23, 500.0), (40, 10.0),
                          (60, 10.0)))
     assert len(curves) == 6
     tuning = [s for s in SEQUENCE if s.free]
     with ForwardRunner(tmp_path / "cache", n_workers=2, progress=False) as runner:
-        result = fit_stage2(curves, params.load("table3"), runner, CI_OPTIONS, tuning)
+        result = fit_stage2(curves, START_STAGE2, runner, CI_OPTIONS, tuning)
     assert all(r.converged and not r.skipped for r in result.steps)
     _assert_recovers_table7(result.values)
 
 
-def test_joint_fit_from_table3_recovers_table7_on_fe_data(tmp_path) -> None:
+def test_joint_fit_from_far_in_every_value_recovers_table7_on_fe_data(tmp_path) -> None:
     """The joint mode (all six values on all curves at once, as `calibrate --stage joint
     --max-strain 0.8` does) on four curves: 23 °C at 60 mm/min and 500 mm/s, 40 and 60 °C at
     10 mm/min, every one cut at strain 0.8 (past it the 40 °C neck collapses thermally,
-    stage2.THERMAL_STEP_MAX_STRAIN). Four, not five: each iteration's FE runs then fill two
-    rounds of the two workers, not three (A -0.61 %, B -1.55 %, n -1.56 %, C +0.13 %,
-    m -1.77 %, theta_trans +0.34 K, 7 iterations, 167 s; with 500 mm/min as a fifth:
-    A -0.60 %, B -1.66 %, n -1.61 %, C +0.19 %, m -1.57 %, +0.32 K, 280 s). No
+    stage2.THERMAL_STEP_MAX_STRAIN), from a start off Table 7 in every value (draw 12:
+    A +13.6 %, B -17 %, n +14.6 %, C +23.4 %, m -12.3 %, theta_trans -7.6 K). Four curves, not
+    five: each iteration's FE runs then fill two rounds of the two workers, not three. No
     standard-error check here: the coarse mesh's bias against the default-mesh data is not in
     them (A, m and theta_trans came out 3.5-3.9 SE off); tests/integration/test_fe_fit.py
     checks the standard errors where model and data share the mesh."""
@@ -76,7 +79,8 @@ def test_joint_fit_from_table3_recovers_table7_on_fe_data(tmp_path) -> None:
     assert len(curves) == 4
     cut = [up_to_strain(c, THERMAL_STEP_MAX_STRAIN) for c in curves]
     with ForwardRunner(tmp_path / "cache", n_workers=2, progress=False) as runner:
-        fit = fit_fe(cut, params.load("table3"), runner, CI_OPTIONS)
+        fit = fit_fe(cut, params.load("table3"), runner, CI_OPTIONS,
+                     start=far_start(TABLE7, 12))
     assert fit.converged
     assert fit.names == JC_FREE  # all six free
     _assert_recovers_table7(fit.values)

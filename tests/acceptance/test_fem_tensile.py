@@ -1,5 +1,5 @@
-"""The FE tensile model — homogeneous bar against the material point, small-strain
-stiffness, mesh convergence, 200 % strain on the dog-bone, adiabatic self-heating."""
+"""The FE dog-bone: 200 % strain, mesh convergence, adiabatic self-heating against a closed
+form, inertia where the motion is steady."""
 
 import multiprocessing
 import os
@@ -11,50 +11,8 @@ import pytest
 from scipy.integrate import quad
 
 from fem_tensile import SolverOptions, TensileCondition, TensileOptions, run_tensile
-from material.point import uniaxial_curve
 
 KELVIN = 273.15
-BAR = TensileOptions(specimen="bar")
-L_BAR = 22e-3
-
-
-def _point_on_fe_steps(mat, result, speed_mm_per_min, thermal):
-    """The material-point curve on the FE's own strain-time points: the homogeneous bar's
-    true strain rate v / L(t) decays at constant crosshead speed."""
-    strain = result.strain_true
-    time = L_BAR * (np.exp(strain) - 1) / (speed_mm_per_min * 1e-3 / 60)
-    return uniaxial_curve(mat, 296.15, 1.0, strain, thermal, time_s=time)
-
-
-@pytest.mark.parametrize(("thermal", "speed", "rtol"), [
-    # Isothermal: same law, same increments -> only solver tolerances remain.
-    ("isothermal", 10.0, 1e-6),
-    # Adiabatic: the FE lags T by one step (the point driver iterates it), ~0.1 %.
-    ("adiabatic", 500 * 60.0, 5e-3),
-])
-def test_prismatic_bar_reproduces_material_point_curve(table7, thermal, speed, rtol) -> None:
-    r = run_tensile(table7, TensileCondition(23.0, speed, np.e - 1.0, thermal), BAR)
-    assert r.completed, r.message
-    assert r.strain_true[-1] == pytest.approx(1.0, rel=1e-9)  # homogeneous: ln(L/L0)
-    ref = _point_on_fe_steps(table7, r, speed, thermal)
-    np.testing.assert_allclose(r.stress_true_Pa[1:], ref.stress_Pa[1:], rtol=rtol)
-    if thermal == "adiabatic":
-        assert r.temperature_K[-1] - 296.15 > 10.0  # the effect is there: > 10 K of heating
-        np.testing.assert_allclose(r.temperature_K, ref.temperature_K, atol=0.05)
-
-
-def test_prismatic_bar_with_small_steps_converges_to_the_fine_point_curve(table7) -> None:
-    # Independent of the step: FE with 0.25 % steps against a 4000-step point curve.
-    opts = TensileOptions(specimen="bar", solver=SolverOptions(first_step_strain=0.0025,
-                                                               max_step_strain=0.0025))
-    r = run_tensile(table7, TensileCondition(23.0, 500 * 60.0, 1.0, "adiabatic"), opts)
-    eps = np.linspace(0, np.log(2.0), 4001)
-    time = L_BAR * (np.exp(eps) - 1) / (500e-3)
-    ref = uniaxial_curve(table7, 296.15, 1.0, eps, "adiabatic", time_s=time)
-    stress = np.interp(r.strain_true[1:], ref.strain, ref.stress_Pa)
-    np.testing.assert_allclose(r.stress_true_Pa[1:], stress, rtol=5e-3)
-
-
 @pytest.fixture(scope="module")
 def dogbone_runs(table7):
     """The expensive dog-bone runs, shared by the tests below, on two processes of one Numba

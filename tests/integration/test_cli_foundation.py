@@ -1,8 +1,10 @@
 """End to end: the foundation commands of the ionoheal command line."""
 
 import csv
+import json
 import subprocess
 import sys
+import tomllib
 
 import numpy as np
 import pytest
@@ -50,8 +52,10 @@ def test_synth_then_check_round_trip(tmp_path) -> None:
     manifest = (data / "manifest.csv").read_text()
     assert manifest.startswith("# SYNTHETIC")
     assert "rate_dependent_modulus(k_E=0.05)" in manifest and "seed=3" in manifest
-    summary = run_cli("check", str(data)).stdout
-    assert "3" in summary and "T23C_10mmpmin" in summary
+    summary = run_cli("check", str(data)).stdout.splitlines()
+    assert summary[0] == f"{data}: 3 curves"
+    ids = [line.split()[0] for line in summary[2:5]]  # after the column header
+    assert ids == ["T23C_10mmpmin", "T60C_10mmpmin", "T23C_30000mmpmin"]
 
 
 def test_synth_without_noise_is_the_point_curve_and_seeds_reproduce(tmp_path, table7) -> None:
@@ -139,6 +143,14 @@ def test_calibrate_stage1_recovers_table3_from_synthetic_point_data(tmp_path) ->
     assert fitted.n == pytest.approx(2.9348, rel=1e-5)  # noise-free: the fit is exact
     assert (out / "table3.md").read_text().startswith("# Table 3 analog")
     assert (out / "stage1_fits.png").stat().st_size > 10_000
+    # every output says where its data came from: SYNTHETIC here, as the manifest says
+    source = f"data: {data} (SYNTHETIC data made by 'ionoheal synth'"
+    assert (out / "table3.md").read_text().splitlines()[2].startswith(source)
+    assert json.loads((out / "stage1.json").read_text())["provenance"].startswith(source)
+    assert tomllib.loads((out / "parameters.toml").read_text())["description"].startswith(
+        source)
+    curve = (data / "curves" / "T23C_10mmpmin.csv").read_text()
+    assert curve.startswith("# SYNTHETIC data made by 'ionoheal synth'")
 
 
 def test_calibrate_names_the_missing_test_condition(tmp_path) -> None:

@@ -8,7 +8,59 @@ import pytest
 
 from fem_tensile import SolverOptions, TensileCondition, TensileOptions, run_tensile
 from fem_tensile.solver import LoadStepper
+from material import params
 from material.elasticity import youngs_modulus
+from material.point import uniaxial_curve
+
+BAR = TensileOptions(specimen="bar")
+L_BAR = 22e-3
+
+
+def _point_on_fe_steps(mat, result, speed_mm_per_min, thermal):
+    """The material-point curve on the FE's own strain-time points: the homogeneous bar's
+    true strain rate v / L(t) decays at constant crosshead speed."""
+    strain = result.strain_true
+    time = L_BAR * (np.exp(strain) - 1) / (speed_mm_per_min * 1e-3 / 60)
+    return uniaxial_curve(mat, 296.15, 1.0, strain, thermal, time_s=time)
+
+
+@pytest.mark.parametrize(("thermal", "speed", "rtol", "extension"), [
+    # Isothermal: same law, same increments -> only solver tolerances remain.
+    ("isothermal", 10.0, 1e-6, None),
+    # Adiabatic: the FE lags T by one step (the point driver iterates it), ~0.1 %.
+    ("adiabatic", 500 * 60.0, 5e-3, None),
+    # A model extension switched on reaches the FE element through the shared kernel: the
+    # same agreement as Johnson–Cook alone, with a rate-dependent modulus (500 mm/min is
+    # 50x eps0, so the term acts: E x 1.2) and with a transition softening at 23 °C.
+    ("isothermal", 500.0, 1e-6, "rate_dependent_modulus:k_E=0.05"),
+    ("isothermal", 10.0, 1e-6, "continuous_transition:depth=0.3,T_mid_K=300,width_K=5"),
+])
+def test_prismatic_bar_reproduces_material_point_curve(table7, thermal, speed, rtol,
+                                                       extension) -> None:
+    mat = table7 if extension is None else params.load("table7", [extension])
+    r = run_tensile(mat, TensileCondition(23.0, speed, np.e - 1.0, thermal), BAR)
+    assert r.completed, r.message
+    assert r.strain_true[-1] == pytest.approx(1.0, rel=1e-9)  # homogeneous: ln(L/L0)
+    ref = _point_on_fe_steps(mat, r, speed, thermal)
+    if extension is not None:  # the extension changes the curve, so agreement means it ran
+        plain = _point_on_fe_steps(table7, r, speed, thermal)
+        assert np.max(np.abs(ref.stress_Pa[1:] / plain.stress_Pa[1:] - 1)) > 100 * rtol
+    np.testing.assert_allclose(r.stress_true_Pa[1:], ref.stress_Pa[1:], rtol=rtol)
+    if thermal == "adiabatic":
+        assert r.temperature_K[-1] - 296.15 > 10.0  # the effect is there: > 10 K of heating
+        np.testing.assert_allclose(r.temperature_K, ref.temperature_K, atol=0.05)
+
+
+def test_prismatic_bar_with_small_steps_converges_to_the_fine_point_curve(table7) -> None:
+    # Independent of the step: FE with 0.25 % steps against a 4000-step point curve.
+    opts = TensileOptions(specimen="bar", solver=SolverOptions(first_step_strain=0.0025,
+                                                               max_step_strain=0.0025))
+    r = run_tensile(table7, TensileCondition(23.0, 500 * 60.0, 1.0, "adiabatic"), opts)
+    eps = np.linspace(0, np.log(2.0), 4001)
+    time = L_BAR * (np.exp(eps) - 1) / (500e-3)
+    ref = uniaxial_curve(table7, 296.15, 1.0, eps, "adiabatic", time_s=time)
+    stress = np.interp(r.strain_true[1:], ref.strain, ref.stress_Pa)
+    np.testing.assert_allclose(r.stress_true_Pa[1:], stress, rtol=5e-3)
 
 
 def test_small_strain_force_equals_EA_delta_over_L(table7) -> None:

@@ -16,7 +16,9 @@ from distributed import Client, LocalCluster
 
 from calibration import forward
 from calibration.forward import ForwardError, ForwardRunner, ForwardTask, cache_key, point_task
-from material.point import PointCurve
+from material.params import load, with_jc_values
+from material.point import PointCurve, strain_path, uniaxial_curve
+from material.units import KELVIN
 
 PARAMS = {"A_MPa": 16.5237, "B_MPa": 38.7629, "n": 2.9348, "m": 0.3913, "C": 0.1367}
 
@@ -41,9 +43,17 @@ def reference(tmp_path_factory) -> list:
 
 
 def test_point_forward_is_the_material_point_model(reference):
-    # A enters the curve: the sweep's curves differ, and each starts stress-free
-    assert len(reference) == 6 and all(len(r) == 201 and r[0] == 0.0 for r in reference)
-    assert len({r[-1] for r in reference}) == 6
+    """Each task's result is the material-point curve of its values and condition, computed
+    here with material.point directly (bit for bit: the same kernel on the same path)."""
+    assert len(reference) == 6
+    for task, got in zip(sweep(), reference, strict=True):
+        material = with_jc_values(load("table3"), task.kwargs["params"])
+        condition = task.kwargs["condition"]
+        curve = uniaxial_curve(material, condition["temperature_C"] + KELVIN,
+                               condition["strain_rate_per_s"],
+                               strain_path(condition["max_strain"], 200))
+        assert got == (curve.stress_Pa / 1e6).tolist()
+    assert len({r[-1] for r in reference}) == 6  # A enters the curve: the sweep's differ
 
 
 def test_local_cluster_gives_the_in_process_results(tmp_path, reference):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from calibration.data.conditions import CONDITION_SETS, crosshead
-from calibration.fe_fit import FEFitOptions
+from calibration.fe_fit import FEFitOptions, fit_fe
 from calibration.stage2 import (
     SEQUENCE,
     THERMAL_STEP_MAX_STRAIN,
@@ -23,6 +23,7 @@ from material import params
 from material.params import jc_values
 from tests.cli_runner import run_cli
 from tests.doubles import StandInFE
+from tests.far_start import far_start
 
 
 def _paper_programme(material, seed: int, max_strain: float = 1.5):
@@ -90,3 +91,37 @@ def test_stage2_refuses_true_curves_with_one_line(tmp_path, table7) -> None:
     assert len(out.stderr.strip().splitlines()) == 1
     assert "calibrate --stage 2: curves" in out.stderr
     assert "expected measure 'engineering'" in out.stderr
+
+
+@pytest.mark.parametrize("draw", [11, 12, 13])
+def test_stage2_from_far_in_every_value_recovers_table7_on_stand_in_fe_data(table7,
+                                                                           draw) -> None:
+    """From a start 10-30 % off in each of A, B, n, C, m and 4-8 K in theta_trans (signs
+    drawn), not from Table 3 (which has Table 7's A and C): every value is recovered within
+    3 % and theta_trans within 2 K."""
+    curves = _paper_programme(table7, draw)
+    start = params.with_jc_values(table7, far_start(table7, draw))
+    result = fit_stage2(curves, start, StandInFE(), FEFitOptions(mesh="coarse"))
+    truth = jc_values(table7)
+    for key in ("A_MPa", "B_MPa", "n", "C", "m"):
+        assert result.values[key] == pytest.approx(truth[key], rel=0.03), (key, draw)
+    assert result.values["theta_trans_K"] == pytest.approx(truth["theta_trans_K"], abs=2.0)
+
+
+@pytest.mark.parametrize("draw", [11, 12, 13])
+def test_joint_fit_from_far_in_every_value_recovers_table7_on_stand_in_fe_data(table7,
+                                                                              draw) -> None:
+    """The joint mode (all six values at once, curves cut at strain 0.8 as
+    ``calibrate --stage joint --max-strain 0.8``) on the four curves of the FE-data test
+    (23 °C at 60 mm/min and 500 mm/s, 40 and 60 °C at 10 mm/min), from the same far starts."""
+    picks = {(23, 60.0), (23, 30000.0), (40, 10.0), (60, 10.0)}
+    curves = [up_to_strain(c, THERMAL_STEP_MAX_STRAIN) for c in _paper_programme(table7, draw)
+              if (c.temperature_C, c.crosshead_mm_per_min) in picks]
+    assert len(curves) == 4
+    fit = fit_fe(curves, table7, StandInFE(), FEFitOptions(mesh="coarse"),
+                 start=far_start(table7, draw))
+    assert fit.converged, fit.stop
+    truth = jc_values(table7)
+    for key in ("A_MPa", "B_MPa", "n", "C", "m"):
+        assert fit.values[key] == pytest.approx(truth[key], rel=0.03), (key, draw)
+    assert fit.values["theta_trans_K"] == pytest.approx(truth["theta_trans_K"], abs=2.0)

@@ -15,6 +15,7 @@ from calibration.data.tensile import (
     summarize,
     write_tensile_dataset,
 )
+from ionoheal.demo import REFERENCE_DATA
 from material.fileio import InputError
 from sph_impact.paper_tests import (
     PAPER_IMPACT_TESTS,
@@ -379,3 +380,11 @@ def test_impact_duplicate_test_numbers(tmp_path: Path) -> None:
 def test_impact_non_positive_numbers(tmp_path: Path, row: str, column: str) -> None:
     msg, file = impact_error(tmp_path, [row])
     assert msg.startswith(f"{file}:2: column '{column}': expected a positive")
+
+
+def test_the_bundled_reference_dataset_says_synthetic_in_every_file() -> None:
+    root = REFERENCE_DATA
+    ds = read_tensile_dataset(root)
+    assert ds.comment.startswith("SYNTHETIC")
+    for curve in ds.curves:
+        assert (root / curve.file).read_text().startswith("# SYNTHETIC"), curve.file

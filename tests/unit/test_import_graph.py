@@ -1,5 +1,5 @@
-"""The design's arrows, read from the source: material <- fem_tensile, sph_impact <-
-calibration <- ionoheal (meshes beside material), no import cycle between modules, and no
+"""The design's arrows, read from the source: material <- meshes <- fem_tensile,
+sph_impact <- calibration <- ionoheal, no import cycle between modules, and no
 ``_private`` name imported from another module. Lazy imports inside functions count."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ PACKAGES = ("material", "meshes", "fem_tensile", "sph_impact", "calibration", "i
 # what each package may import (itself always)
 ALLOWED = {
     "material": set(),
-    "meshes": set(),
+    "meshes": {"material"},
     "fem_tensile": {"material", "meshes"},
     "sph_impact": {"material"},
     "calibration": {"material", "meshes", "fem_tensile", "sph_impact"},

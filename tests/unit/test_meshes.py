@@ -178,3 +178,43 @@ def test_geometry_validation():
     assert dogbone.mesh_filename("fine", DogboneGeometry(fillet_radius=5.0)) != (
         dogbone.mesh_filename("fine")
     )
+
+
+def test_thickness_3mm(tmp_path):
+    geom = DogboneGeometry(thickness=3.0)
+    path = dogbone.build_mesh("coarse", geom, tmp_path / "t3.msh")
+    mesh = dogbone.read_mesh(path)
+    assert np.ptp(mesh.p[2]) == pytest.approx(3e-3, rel=1e-12)
+    check_mesh(mesh, geom)
+
+
+def test_smaller_fillet_with_shoulder(tmp_path):
+    geom = DogboneGeometry(fillet_radius=4.0)  # 1.55 mm straight shoulder at each end
+    mesh = dogbone.read_mesh(dogbone.build_mesh("coarse", geom, tmp_path / "r4.msh"))
+    assert mesh.nelements == LEVELS["coarse"].n_hex()
+    check_mesh(mesh, geom)
+
+
+def test_gmsh_session_left_clean(tmp_path):
+    import gmsh
+
+    dogbone.build_mesh("coarse", path=tmp_path / "a.msh")
+    assert not gmsh.isInitialized()
+    # a caller's own session survives, with its options restored
+    gmsh.initialize(readConfigFiles=False, interruptible=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("Mesh.ScalingFactor", 1.0)
+        gmsh.model.add("caller")
+        dogbone.build_mesh("coarse", path=tmp_path / "b.msh")
+        assert gmsh.isInitialized() and gmsh.model.getCurrent() == "caller"
+        assert gmsh.option.getNumber("Mesh.ScalingFactor") == 1.0
+    finally:
+        gmsh.finalize()
+    assert (tmp_path / "a.msh").read_bytes() == (tmp_path / "b.msh").read_bytes()
+
+
+def test_command_line(tmp_path, capsys):
+    dogbone.main(["--level", "coarse", "--thickness-mm", "2.5", "--output-dir", str(tmp_path)])
+    assert (tmp_path / "dogbone_half_coarse_t2.5.msh").exists()
+    assert "coarse" in capsys.readouterr().out

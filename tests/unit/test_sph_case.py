@@ -104,7 +104,18 @@ def test_taylor_measures_do_not_change_when_the_bar_lifts_off_the_wall() -> None
     assert at_wall["final_length_mm"] == pytest.approx(25.4, rel=1e-12)
     assert off_wall["final_length_mm"] == pytest.approx(25.4, rel=1e-12)
     assert off_wall["foot_diameter_mm"] == pytest.approx(at_wall["foot_diameter_mm"], rel=1e-12)
-    assert at_wall["foot_diameter_mm"] == pytest.approx(7.62, rel=1e-12)  # as built: D0
+    # the foot follows the bottom layer's outermost particle: pushed out by 0.2 mm, the foot
+    # grows by 0.4 mm; the same push one layer up leaves it as it was
+    height = initial.x[:, 2] - initial.x[:, 2].min()
+    radius = np.hypot(initial.x[:, 0], initial.x[:, 1])
+    for layer, grows_mm in ((0.0, 0.4), (initial.dx, 0.0)):
+        pushed = copy(initial)
+        rim = np.flatnonzero(np.isclose(height, layer))
+        k = rim[np.argmax(radius[rim])]
+        pushed.x = initial.x.copy()
+        pushed.x[k, :2] *= 1.0 + 0.2e-3 / radius[k]
+        foot = result(case, pushed, initial, {"e0": 1.0}, (0.0, 0.0))["foot_diameter_mm"]
+        assert foot == pytest.approx(at_wall["foot_diameter_mm"] + grows_mm, rel=1e-9)
 
 
 
