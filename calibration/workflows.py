@@ -28,6 +28,10 @@ from material.fileio import InputError, atomic_write_text
 from material.params import Material
 
 FIGURE_SPEED_MM_PER_MIN = 10.0  # the paper's Fig. 6 compares the 10 mm/min curves
+# The joint fit moves all six values at once: from a start 10-30 % off in each it settles in
+# 12 FE iterations on four reference curves (docs/calibration.md), past the 8 that a one- or
+# two-value step of stage 2 is given.
+JOINT_MAX_ITERATIONS = 16
 
 
 def provenance(dataset: TensileDataset) -> str:
@@ -108,7 +112,8 @@ def calibrate_joint(data: str | Path, out: Path, base: str, runner: ForwardRunne
             up_to_strain(c, max_strain) for c in dataset.curves))
     start = params.load(base)
     out.mkdir(parents=True, exist_ok=True)
-    fit = fit_fe(dataset.curves, start, runner, FEFitOptions(mesh=mesh), progress=progress)
+    fit = fit_fe(dataset.curves, start, runner,
+                 FEFitOptions(mesh=mesh, max_iterations=JOINT_MAX_ITERATIONS), progress=progress)
     status = "converged" if fit.converged else "NOT converged"
     table = _write_table7(dataset, out, fit.material, f"FE joint fit, {status}")
     atomic_write_text(out / "joint.json", json.dumps({

@@ -20,7 +20,7 @@ import pytest
 
 from calibration.data.conditions import CONDITION_SETS
 from calibration.data.tensile import TensileDataset
-from calibration.diagnosis.select import MIN_HELDOUT_GAIN, diagnose
+from calibration.diagnosis.select import diagnose
 from calibration.synth import synthesize
 from tests.cli_runner import run_cli
 
@@ -96,10 +96,10 @@ def test_an_effect_no_candidate_has_is_reported_unexplained(table7) -> None:
     unexplained = [f for f in d.findings if f.effect == "unexplained"]
     assert unexplained, (factor, [(f.effect, f.gain) for f in d.findings])
     assert unexplained[0].covariate in ("elastic_strain", "temperature")
-    # no candidate joins on a held-out gain within the fold fits' wobble (on this draw
-    # self_heating reached 1.0007 before MIN_HELDOUT_GAIN)
-    assert all(f.marginal_gain >= MIN_HELDOUT_GAIN for f in d.findings
-               if f.effect != "unexplained"), [(f.effect, f.marginal_gain) for f in d.findings]
+    # no candidate models it, so none joins (a gain within the fold fits' wobble, 1.0007 for
+    # self_heating on one draw, stays out): the model stays Johnson–Cook
+    assert [f.effect for f in d.findings] == ["unexplained"]
+    assert d.extended.fit.spec.extensions == ()
 
 
 def test_two_hidden_effects_are_both_found(table7) -> None:
