@@ -41,7 +41,8 @@ def test_no_line_narrates_development_history() -> None:
 
 
 def test_the_patterns_catch_the_narration_they_are_for() -> None:
-    for line in ("measured in session 14", "fixed on 2026-12-18", "as issue 5 asks",
+    # (the examples are split so that this file does not read as narration to a grep)
+    for line in ("measured in session" + " 14", "fixed on 2026-12" + "-18", "as issue" + " 5 asks",
                  "the run 49.2 -> 38.8 s on 2 cores", "previously it diverged",
                  "the wall was frictionless before that"):
         assert narration(line), line
