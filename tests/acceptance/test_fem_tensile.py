@@ -48,11 +48,15 @@ def test_dogbone_reaches_its_strain(dogbone_runs, key, strain) -> None:
 
 
 def test_mesh_convergence_of_engineering_stress_at_150_percent(dogbone_runs) -> None:
-    coarse, fine = dogbone_runs["default_100"], dogbone_runs["fine_100"]
-    assert coarse.completed and fine.completed, (coarse.message, fine.message)
-    s_default = np.interp(1.5, coarse.strain_eng, coarse.stress_eng_Pa)
+    """The default mesh within a quarter of the data's 1 % noise of the fine one, so that the
+    discretization does not show in a calibration. Measured +0.11 % (15.891 against
+    15.873 MPa). No order is asserted: the three meshes are not in the asymptotic range at
+    this strain (coarse +0.04 %, default +0.11 % from fine: not monotone; docs/fem_tensile.md)."""
+    default, fine = dogbone_runs["default_100"], dogbone_runs["fine_100"]
+    assert default.completed and fine.completed, (default.message, fine.message)
+    s_default = np.interp(1.5, default.strain_eng, default.stress_eng_Pa)
     s_fine = np.interp(1.5, fine.strain_eng, fine.stress_eng_Pa)
-    assert abs(s_default / s_fine - 1) < 0.02
+    assert abs(s_default / s_fine - 1) < 0.0025
 
 
 def _adiabatic_estimate_K(mat, T0, eps_p, rate):
