@@ -50,8 +50,6 @@ def cmd_params(args: argparse.Namespace) -> None:
 
 
 def cmd_point(args: argparse.Namespace) -> None:
-    from calibration import figures  # noqa: PLC0415 - matplotlib only when a figure is drawn
-
     mat = params.load(args.params, args.extension or ())
     _check_temperature_C("--temperature-C", args.temperature_C)
     if args.steps < 1:
@@ -70,6 +68,8 @@ def cmd_point(args: argparse.Namespace) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out, curve_csv(curve))
     if args.png:
+        from calibration import figures  # noqa: PLC0415 - matplotlib only for a figure
+
         figures.point_curves({f"{mat.name}, {args.temperature_C:g} °C": curve}, Path(args.png))
     t_end = curve.temperature_K[-1] - KELVIN
     print(f"wrote {out} ({len(curve.strain)} points, max stress "
