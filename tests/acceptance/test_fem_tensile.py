@@ -22,8 +22,9 @@ def dogbone_runs(table7):
     # 500 mm/s passes the snap-back of its thermally softening neck at ~1.56 by inertia
     # (quasi-static, Newton stops there; docs/fem_tensile.md).
     # Mesh convergence is checked at 100 mm/min: above the rate kink at eps0 (10 mm/min sits
-    # on it), the fine mesh's yield corner costs half the solver work (docs/STATUS.md, issue
-    # 3); docs/fem_tensile.md has the 10 mm/min table from bench/tensile_convergence.py.
+    # on it, where the fine mesh's yield corner costs half the solver work; fem_tensile.md,
+    # "The yield corner"); docs/fem_tensile.md has the 10 mm/min table from
+    # bench/tensile_convergence.py.
     runs = (("fine_100", 100.0, "fine", 1.5),  # compared at 1.5; the longest runs first
             ("default_10", 10.0, "default", 2.0),
             ("default_500s", 500 * 60.0, "default", 2.0),

@@ -11,6 +11,7 @@ from fem_tensile.solver import LoadStepper
 from material import params
 from material.elasticity import youngs_modulus
 from material.point import uniaxial_curve
+from meshes.dogbone import LEVELS
 
 BAR = TensileOptions(specimen="bar")
 L_BAR = 22e-3
@@ -72,6 +73,40 @@ def test_small_strain_force_equals_EA_delta_over_L(table7) -> None:
     assert force == pytest.approx(E * 4.8e-3 * 2e-3 * strain, rel=1e-2)
     # the 1 % allows the finite-strain terms: Hencky gives E ln(1 + e) / (1 + e) ~ E e (1 - 1.5 e)
     assert force == pytest.approx(E * 9.6e-6 * np.log1p(strain) / (1 + strain), rel=1e-6)
+
+
+def _observed_order(h: tuple[float, float, float], f: tuple[float, float, float]) -> float:
+    """Observed order of convergence from three meshes, h and f from coarse to fine, for
+    refinement ratios that differ (Celik et al. 2008, J. Fluids Eng. 130:078001, Eqs. 3-5):
+    p = |ln|e32 / e21| + ln((r21^p - s) / (r32^p - s))| / ln r21 by fixed point."""
+    (h3, h2, h1), (f3, f2, f1) = h, f
+    r21, r32 = h2 / h1, h3 / h2
+    e21, e32 = f2 - f1, f3 - f2
+    s = np.sign(e32 / e21)
+    p = 1.0
+    for _ in range(200):
+        p = abs(np.log(abs(e32 / e21)) + np.log((r21**p - s) / (r32**p - s))) / np.log(r21)
+    return p
+
+
+def test_dogbone_elastic_stiffness_converges_at_second_order(table7) -> None:
+    # The force at a small elastic strain is twice the strain energy over the displacement, so
+    # its error is the energy error: O(h^2) for trilinear hexahedra (and for the straight-sided
+    # cut of the fillet arcs). The committed meshes do not refine every direction by one ratio
+    # (width 6, 10, 14; gauge 52, 80, 110; layers 2, 3, 4), so h is (volume / elements)^(1/3)
+    # and the band is 2 +- 0.4: apart from order 1 (a locking or a wrong element) and 3.
+    # Measured 1.84; the default mesh is 3e-4 stiffer than the fine one.
+    strain = 0.002
+    opts = lambda mesh: TensileOptions(  # noqa: E731
+        mesh=mesh, solver=SolverOptions(first_step_strain=strain))
+    meshes = ("coarse", "default", "fine")
+    runs = [run_tensile(table7, TensileCondition(23.0, 10.0, strain, "isothermal"), opts(m))
+            for m in meshes]
+    assert all(r.completed for r in runs)
+    stress = tuple(float(r.stress_eng_Pa[-1]) for r in runs)
+    h = tuple(LEVELS[m].n_hex() ** (-1.0 / 3.0) for m in meshes)
+    assert stress[0] > stress[1] > stress[2]  # monotone: the stiffness falls as h falls
+    assert 1.6 < _observed_order(h, stress) < 2.4
 
 
 def test_a_run_out_of_steps_stops_and_keeps_the_steps_it_made(table7) -> None:

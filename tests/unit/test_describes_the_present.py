@@ -14,6 +14,7 @@ NARRATION = [re.compile(p, re.IGNORECASE) for p in (
     r"\bsessions?\s+\d+",
     r"\b20\d\d-\d\d-\d\d\b",  # a date
     r"\bissues?\s+#?\d+",
+    r"\bSTATUS\.md\b",  # a development diary: history is git log
     r"\brounds?\s+\d+\s+of\s+work\b",
     r"\b(previously|no longer|formerly|originally|turned out|this session)\b",
     r"\bat first\b(?!\s+order)",
@@ -44,7 +45,7 @@ def test_the_patterns_catch_the_narration_they_are_for() -> None:
     # (the examples are split so that this file does not read as narration to a grep)
     for line in ("measured in session" + " 14", "fixed on 2026-12" + "-18", "as issue" + " 5 asks",
                  "the run 49.2 -> 38.8 s on 2 cores", "previously it diverged",
-                 "the wall was frictionless before that"):
+                 "the wall was frictionless before that", "see docs/" + "STATUS.md"):
         assert narration(line), line
     for line in ("converged at first order in dt", "a 2-core machine, 24 GiB",
                  "stage1 -> stage2", "the value is used to set the step"):
