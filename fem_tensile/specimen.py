@@ -18,10 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 from skfem import MeshHex
 
-from meshes.dogbone import DogboneGeometry, load_mesh
+from meshes.dogbone import GRIP_DISTANCE_MM, DogboneGeometry, load_mesh
 
-GRIP_DISTANCE_M = 22e-3
 MM = 1e-3
+GRIP_DISTANCE_M = GRIP_DISTANCE_MM * MM
 
 
 @dataclass(frozen=True, eq=False)

@@ -59,6 +59,9 @@ VOLUME_NAME = "specimen"
 _GMSH_HEX8 = 5
 _GMSH_QUAD4 = 3
 _TOL_MM = 1.0e-9  # geometric comparisons in mm
+# The grips' separation (ASTM D1708: 22 mm): the FE model pulls the specimen over it, and the
+# test programme's strain rate is crosshead speed / 22 mm (docs/data-formats.md §1).
+GRIP_DISTANCE_MM = 22.0
 
 
 @dataclass(frozen=True)

@@ -13,8 +13,8 @@ from pathlib import Path
 
 from material.fileio import InputError
 from material.units import KELVIN
+from meshes.dogbone import GRIP_DISTANCE_MM  # strain rate = crosshead speed / 22 mm
 
-GRIP_DISTANCE_MM = 22.0  # strain rate = crosshead speed / 22 mm (docs/data-formats.md §1)
 SECONDS_PER_MINUTE = 60.0
 # A manifest that gives both the rate and the crosshead speed: beyond 2 % one is a typo.
 RATE_AGREEMENT = 0.02
