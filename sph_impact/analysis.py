@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from material import layout
-from sph_impact import output
+from sph_impact import closure, output
 from sph_impact.case import ImpactCase
 from sph_impact.state import State, sphere_velocity_at_step, velocity_at_step
 
@@ -145,6 +145,8 @@ def result(case: ImpactCase, state: State, initial: State, meta: dict,
         radius = 0.5 * case.bodies[_projectile(case)].diameter_m
         beyond = float((projectile_position(state, case)[2] - z_exit) * d[2])
         hole = through_hole_area(state, initial, case, axis_xy)
+        shut = closure.measure(state.x[state.body == k], axis_xy, state.dx,
+                               3.0 * case.bodies[_projectile(case)].diameter_m)
         out.update({
             "v_in_km_s": v_in * 1e-3, "v_out_km_s": v_out * 1e-3,
             # through = the whole projectile beyond the exit face and still moving on; whether
@@ -159,6 +161,11 @@ def result(case: ImpactCase, state: State, initial: State, meta: dict,
                                                              axis_xy) * 1e3,
             "max_temperature_K": float(state.T[state.body == k].max()),
             "projectile_beyond_exit_face_mm": beyond * 1e3,
+            # the hole at the end of the run (sph_impact/closure.py): healed = no open path
+            "healed": shut.healed,
+            "throat_radius_final_mm": shut.throat_radius_m * 1e3,
+            "open_area_final_mm2": shut.line_of_sight_area_m2 * 1e6,
+            "plate_debris_particles": shut.debris_particles,
         })
     if case.analysis == "taylor":
         # The bar's own extent (top layer to bottom layer, plus a particle spacing for the
