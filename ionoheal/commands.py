@@ -225,7 +225,8 @@ def cmd_diagnose(args: argparse.Namespace) -> None:
 
 RESULT_KEYS = ("v_in_km_s", "v_out_km_s", "perforated", "hole_diameter_entry_mm",
                "hole_diameter_exit_mm", "exit_melt_zone_diameter_mm", "max_temperature_K",
-               "final_length_mm", "foot_diameter_mm")
+               "healed", "closure_time_us", "throat_radius_final_mm", "plate_mass_lost_mg",
+               "stop", "end_time_us", "final_length_mm", "foot_diameter_mm")
 
 
 def _print_run(result: dict, out: Path) -> None:
@@ -234,7 +235,8 @@ def _print_run(result: dict, out: Path) -> None:
             print(f"{key:28s} {result[key]}")
     if "energy" in result:
         print(f"{'energy balance error [%]':28s} {result['energy'].get('balance_error_percent')}")
-    print(f"wrote {out}/result.json and history.csv")
+    files = "result.json, history.csv" + (" and closure.csv" if "stop" in result else "")
+    print(f"wrote {files} in {out}")
 
 
 def _run_sph(case, out: Path, progress: bool, resume: bool) -> int:

@@ -12,12 +12,12 @@ from sph_impact.case import ImpactCase
 from sph_impact.state import State, sphere_velocity_at_step, velocity_at_step
 
 
-def _target(case: ImpactCase) -> int:
+def plate_body(case: ImpactCase) -> int:
     """Index of the plate: the first box body."""
     return next(k for k, b in enumerate(case.bodies) if b.kind == "box")
 
 
-def _projectile(case: ImpactCase) -> int | None:
+def projectile_index(case: ImpactCase) -> int | None:
     for k, b in enumerate(case.bodies):
         if b.kind in ("rigid_sphere", "sphere"):
             return k
@@ -25,14 +25,14 @@ def _projectile(case: ImpactCase) -> int | None:
 
 
 def _shot_direction(case: ImpactCase) -> np.ndarray:
-    k = _projectile(case)
+    k = projectile_index(case)
     v = np.asarray(case.bodies[k].velocity_m_s)
     return v / np.linalg.norm(v)
 
 
 def projectile_velocity(state: State, case: ImpactCase) -> float:
     """Velocity of the projectile along the shot direction [m/s] (mass-weighted if deformable)."""
-    k = _projectile(case)
+    k = projectile_index(case)
     if k is None:
         return 0.0
     d = _shot_direction(case)
@@ -44,16 +44,55 @@ def projectile_velocity(state: State, case: ImpactCase) -> float:
 
 
 def projectile_position(state: State, case: ImpactCase) -> np.ndarray:
-    k = _projectile(case)
+    k = projectile_index(case)
     if case.bodies[k].kind == "rigid_sphere":
         return state.sphere.center
     sel = state.body == k
     return np.sum(state.m[sel, None] * state.x[sel], axis=0) / np.sum(state.m[sel])
 
 
+def projectile_passed(state: State, case: ImpactCase) -> bool:
+    """The projectile is through (wholly beyond the exit face and moving on) or has stopped
+    or turned back: what the plate does from here is its own."""
+    k = projectile_index(case)
+    plate = case.bodies[plate_body(case)]
+    d = _shot_direction(case)
+    v = projectile_velocity(state, case)
+    z_exit = plate.center_m[2] - 0.5 * plate.size_m[2]
+    beyond = float((projectile_position(state, case)[2] - z_exit) * d[2])
+    return v <= 0.0 or beyond > 0.5 * case.bodies[k].diameter_m
+
+
+def plate_mass_lost_kg(state: State, initial: State, case: ImpactCase) -> float:
+    """The plate's mass as built less what is still held by it (closure.held_by_plate over
+    the whole plate): detached debris, in the run or taken out of it."""
+    k = plate_body(case)
+    sel = state.body == k
+    held = closure.held_by_plate(state.x[sel], state.dx, plate_anchors(state, case))
+    return float(initial.m[initial.body == k].sum() - state.m[sel][held].sum())
+
+
+def plate_anchors(state: State, case: ImpactCase) -> np.ndarray:
+    """closure.anchors of the plate's particles (in the order of state.body == plate)."""
+    k = plate_body(case)
+    plate = case.bodies[k]
+    sel = state.body == k
+    return closure.anchors(state.x[sel], state.hold[sel], plate.center_m[:2],
+                           0.5 * min(plate.size_m[:2]), state.dx)
+
+
+def plate_closure(state: State, case: ImpactCase, axis_xy: tuple[float, float]
+                  ) -> closure.Closure:
+    """The closure measures of the plate in a column of three projectile diameters."""
+    sel = state.body == plate_body(case)
+    return closure.measure(state.x[sel], axis_xy, state.dx,
+                           3.0 * case.bodies[projectile_index(case)].diameter_m,
+                           plate_anchors(state, case))
+
+
 def _layer_xy(state: State, initial: State, case: ImpactCase, layer: str) -> np.ndarray:
     """Current (x, y) of the plate particles of a Lagrangian layer that are not debris."""
-    k = _target(case)
+    k = plate_body(case)
     plate = case.bodies[k]
     z_top = plate.center_m[2] + 0.5 * plate.size_m[2]
     t = plate.size_m[2]
@@ -73,7 +112,7 @@ def _layer_xy(state: State, initial: State, case: ImpactCase, layer: str) -> np.
 def through_hole_area(state: State, initial: State, case: ImpactCase,
                       axis_xy: tuple[float, float], layer: str = "all") -> float:
     xy, _ = _layer_xy(state, initial, case, layer)
-    reach = 3.0 * case.bodies[_projectile(case)].diameter_m
+    reach = 3.0 * case.bodies[projectile_index(case)].diameter_m
     return output.open_area(xy, axis_xy, state.dx, reach)[0]
 
 
@@ -82,7 +121,7 @@ def melt_zone_diameter(state: State, initial: State, case: ImpactCase,
     """Equivalent diameter of the exit face's open hole plus its melted particles (T at or
     above the Johnson–Cook melting temperature), as one region around the axis."""
     xy, sel = _layer_xy(state, initial, case, "exit")
-    reach = 3.0 * case.bodies[_projectile(case)].diameter_m
+    reach = 3.0 * case.bodies[projectile_index(case)].diameter_m
     area_hole, covered = output.open_area(xy, axis_xy, state.dx, reach)
     p = state.materials[state.mat[sel]]
     molten = state.T[sel] >= p[:, layout.THETA_MELT]
@@ -114,12 +153,13 @@ def energies(state: State) -> dict[str, float]:
     return {"kinetic_J": ke, "internal_J": float(state.m @ state.e),
             "plastic_work_J": float(state.m @ state.w_p),
             "friction_heat_J": state.heat_friction, "contact_J": state.energy_contact,
-            "boundary_work_J": state.work_boundary}
+            "boundary_work_J": state.work_boundary, "removed_J": state.energy_removed}
 
 
 def total_energy_J(en: dict[str, float]) -> float:
-    """The energy the balance keeps: kinetic, internal and contact."""
-    return en["kinetic_J"] + en["internal_J"] + en["contact_J"]
+    """The energy the balance keeps: kinetic, internal, contact and what departed pieces
+    took out of the run (:func:`sph_impact.state.remove`)."""
+    return en["kinetic_J"] + en["internal_J"] + en["contact_J"] + en["removed_J"]
 
 
 def balance_percent(en: dict[str, float], initial_J: float) -> float:
@@ -135,18 +175,17 @@ def result(case: ImpactCase, state: State, initial: State, meta: dict,
            "end_time_us": state.t * 1e6, "spacing_mm": state.dx * 1e3,
            "energy": {**en, "initial_total_J": meta["e0"], "balance_error_percent": balance},
            "max_temperature_K": float(state.T.max()) if state.n else None}
-    if case.analysis == "impact" and _projectile(case) is not None:
-        k = _target(case)
+    if case.analysis == "impact" and projectile_index(case) is not None:
+        k = plate_body(case)
         plate = case.bodies[k]
         d = _shot_direction(case)
-        v_in = float(np.linalg.norm(case.bodies[_projectile(case)].velocity_m_s))
+        v_in = float(np.linalg.norm(case.bodies[projectile_index(case)].velocity_m_s))
         v_out = projectile_velocity(state, case)
         z_exit = plate.center_m[2] - 0.5 * plate.size_m[2]
-        radius = 0.5 * case.bodies[_projectile(case)].diameter_m
+        radius = 0.5 * case.bodies[projectile_index(case)].diameter_m
         beyond = float((projectile_position(state, case)[2] - z_exit) * d[2])
         hole = through_hole_area(state, initial, case, axis_xy)
-        shut = closure.measure(state.x[state.body == k], axis_xy, state.dx,
-                               3.0 * case.bodies[_projectile(case)].diameter_m)
+        shut = plate_closure(state, case, axis_xy)
         out.update({
             "v_in_km_s": v_in * 1e-3, "v_out_km_s": v_out * 1e-3,
             # through = the whole projectile beyond the exit face and still moving on; whether
@@ -166,6 +205,7 @@ def result(case: ImpactCase, state: State, initial: State, meta: dict,
             "throat_radius_final_mm": shut.throat_radius_m * 1e3,
             "open_area_final_mm2": shut.line_of_sight_area_m2 * 1e6,
             "plate_debris_particles": shut.debris_particles,
+            "plate_mass_lost_mg": plate_mass_lost_kg(state, initial, case) * 1e6,
         })
     if case.analysis == "taylor":
         # The bar's own extent (top layer to bottom layer, plus a particle spacing for the

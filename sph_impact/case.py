@@ -59,6 +59,15 @@ class Numerics:
     history_every: int = 5  # steps between history.csv rows
     frames: int = 5  # VTU/PNG frames over the run (first and last included)
     max_energy_error_percent: float = 25.0  # beyond this the run is stopped as runaway
+    # Impacts after perforation (docs/sph.md, "Long runs"): the closure measure every
+    # closure_every_us; departed debris and the projectile taken out every departure_every_us
+    # (0: never); the run stops once the hole has read closed, or open with its throat and
+    # line-of-sight area within settle_fraction of their largest value, over the last
+    # settle_window_us (0: run to the end time).
+    closure_every_us: float = 1.0
+    departure_every_us: float = 1.0
+    settle_window_us: float = 20.0
+    settle_fraction: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -305,6 +314,9 @@ def load_case(path: str | Path) -> ImpactCase:
 # --- the paper's impact tests and the Taylor bar as cases ---------------------------------
 
 PLATE_MM = 12.0  # in-plane plate size; docs/sph.md, "Plate size", gives the sensitivity run
+# An impact's default end time: the melt's elastic snap-back closes a puncture in 25-300 us
+# (healing-notes §1.3, §4.1); the stop rule of Numerics ends a run that settles before.
+HEALING_END_US = 300.0
 TAYLOR_D0_MM, TAYLOR_L0_MM, TAYLOR_T0_K = 7.62, 25.4, 295.0  # validation.md §C
 TAYLOR_END_US = 80.0  # the bar has stopped deforming by then (docs/sph.md)
 
@@ -328,8 +340,7 @@ def paper_test_case(velocity_km_s: float, thickness_mm: float, projectile_diamet
     v = _positive(velocity_km_s, src, "velocity_km_s")
     dx = spacing_mm if spacing_mm is not None else default_impact_spacing_mm(t, d)
     dx = _positive(dx, src, "spacing_mm")
-    # time to cross plate and sphere three times over at the entry speed: slow exits clear too
-    end = end_us if end_us is not None else 3.0 * (t + d) / v + 1.0  # mm/(km/s) = us
+    end = end_us if end_us is not None else HEALING_END_US
     plate = Body("plate", "box", resolve_material(material, None, src, "material"),
                  center_m=(0.0, 0.0, -0.5 * t * MM), temperature_K=296.0,
                  size_m=(plate_mm * MM, plate_mm * MM, t * MM), encastre="edges")

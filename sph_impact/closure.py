@@ -7,8 +7,9 @@ the shot line:
 
 1. **Plate and debris.** Plate particles are joined when closer than ``LINK`` dx (a cubic
    lattice's face and edge neighbours at dx and 1.41 dx, not its corner neighbours at
-   1.73 dx). A connected piece that reaches the column's side (within 2 dx of it) is held
-   by the plate outside the column: it is the plate. Every other piece is debris (a
+   1.73 dx). A connected piece that holds a clamped particle of the plate's edges is the
+   plate; for a plate without clamps, a piece that reaches the column's side (within 2 dx
+   of it) is, held by the plate outside the column. Every other piece is debris (a
    fragment, a droplet, loose particles floating in the hole) and closes nothing.
 2. **Leak test.** Space is cut into cubes of ``GRID`` dx; a cube is sealed when its centre
    lies within ``SEAL`` dx of a plate particle. The hole is open when the unsealed cubes
@@ -60,18 +61,34 @@ class Closure:
         return not self.open_path
 
 
-def held_by_plate(x: np.ndarray, axis_xy: tuple[float, float], dx: float, reach: float
-                  ) -> np.ndarray:
-    """Mask of the particles x (n, 3) that belong to a piece reaching the column's side,
-    |x - axis| = reach in x or y (the plate beyond the column holds it)."""
+def held_by_plate(x: np.ndarray, dx: float, anchored: np.ndarray) -> np.ndarray:
+    """Mask of the particles x (n, 3) that belong to a piece (particles closer than LINK dx)
+    holding at least one ``anchored`` particle: the plate's clamped edges, or the column's
+    side (:func:`side_band`)."""
     n = x.shape[0]
     if n == 0:
         return np.zeros(0, bool)
     pairs = cKDTree(x).query_pairs(LINK * dx, output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
     _, piece = connected_components(graph, directed=False)
-    side = np.max(np.abs(x[:, :2] - np.asarray(axis_xy)), axis=1) >= reach - SIDE * dx
-    return np.isin(piece, np.unique(piece[side]))
+    return np.isin(piece, np.unique(piece[anchored]))
+
+
+def side_band(x: np.ndarray, axis_xy: tuple[float, float], dx: float, reach: float
+              ) -> np.ndarray:
+    """The particles within SIDE dx inside the side of the column |x - axis| < reach (in x
+    or y) and outside it: where the plate beyond the column holds what it touches."""
+    rim = np.max(np.abs(x[:, :2] - np.asarray(axis_xy)), axis=1)
+    return rim >= reach - SIDE * dx
+
+
+def anchors(x: np.ndarray, hold: np.ndarray, center_xy: tuple[float, float],
+            half_width: float, dx: float) -> np.ndarray:
+    """What holds a plate of particles x (n, 3): its clamped particles (hold (n, 3), any
+    component held), or, without clamps, the band along its edges at half_width from
+    center_xy."""
+    clamped = np.asarray(hold).any(axis=1)
+    return clamped if clamped.any() else side_band(x, center_xy, dx, half_width)
 
 
 def _sealed(x: np.ndarray, origin: np.ndarray, shape: tuple[int, int, int], cell: float,
@@ -94,21 +111,30 @@ def _sealed(x: np.ndarray, origin: np.ndarray, shape: tuple[int, int, int], cell
     return sealed
 
 
-def measure(x_plate: np.ndarray, axis_xy: tuple[float, float], dx: float, reach: float
-            ) -> Closure:
+def measure(x_plate: np.ndarray, axis_xy: tuple[float, float], dx: float, reach: float,
+            anchored: np.ndarray | None = None) -> Closure:
     """The closure measures of the plate particles x_plate (n, 3) [m] around the shot line.
 
     reach: the column's half-width [m]; it must lie inside the plate, beyond the hole.
+    anchored: mask of x_plate's clamped particles, when the plate has any: the pieces that
+    hold one are the plate, found over the whole plate. Without, the pieces that reach the
+    column's side are (:func:`side_band`), found in the column.
     """
     if not reach > 4.0 * dx:
         raise ValueError(f"reach: expected more than 4 particle spacings, got {reach / dx:g}")
     centre = np.asarray(axis_xy, float)
-    # particles up to a seal and a link beyond the column: those outside seal its side
     rim = np.max(np.abs(x_plate[:, :2] - centre), axis=1)
-    x = x_plate[rim < reach + (SEAL + LINK) * dx]
-    held = held_by_plate(x, axis_xy, dx, reach)
+    if anchored is not None:
+        held_all = held_by_plate(x_plate, dx, anchored)
+    # particles up to a seal and a link beyond the column: those outside seal its side
+    near = rim < reach + (SEAL + LINK) * dx
+    x = x_plate[near]
+    if anchored is not None:
+        held = held_all[near]
+    else:
+        held = held_by_plate(x, dx, side_band(x, axis_xy, dx, reach))
     plate = x[held]
-    counted = rim[rim < reach + (SEAL + LINK) * dx] < reach  # the counts: the column only
+    counted = rim[near] < reach  # the counts: the column only
     los = output.open_area(plate[:, :2], axis_xy, dx, reach)[0]
     n_plate, n_debris = int(np.sum(held & counted)), int(np.sum(~held & counted))
     if len(plate) == 0:  # nothing of the plate in the column: the whole column is open
@@ -128,3 +154,36 @@ def measure(x_plate: np.ndarray, axis_xy: tuple[float, float], dx: float, reach:
     per_slice = np.sum(np.isin(labels, leaking), axis=(0, 1))
     throat = math.sqrt(per_slice.min() * cell * cell / math.pi)
     return Closure(True, throat, los, n_plate, n_debris)
+
+
+def settled(time_s: np.ndarray, open_path: np.ndarray, throat_m: np.ndarray,
+            area_m2: np.ndarray, window_s: float, fraction: float) -> str | None:
+    """The stop rule on a closure history (evaluations after the projectile's passage):
+    "healed" when the leak test read closed at every evaluation of the last window_s;
+    "settled open" when it read open at every one and the throat radius and the line-of-sight
+    area each stayed within ``fraction`` of their largest value over it; None otherwise, and
+    while the history spans less than a window."""
+    time_s = np.asarray(time_s, float)
+    if window_s <= 0 or time_s.size < 2 or time_s[-1] - time_s[0] < window_s:
+        return None
+    last = time_s >= time_s[-1] - window_s * (1 + 1e-9)
+    shut = ~np.asarray(open_path, bool)[last]
+    if shut.all():
+        return "healed"
+    if shut.any():
+        return None
+    for series in (np.asarray(throat_m, float)[last], np.asarray(area_m2, float)[last]):
+        top = series.max()
+        if top - series.min() > fraction * top:
+            return None
+    return "settled open"
+
+
+def closure_time_s(time_s: np.ndarray, open_path: np.ndarray) -> float | None:
+    """Start of the last run of closed readings that lasts to the end; None when the last
+    reading is open."""
+    open_path = np.asarray(open_path, bool)
+    if open_path.size == 0 or open_path[-1]:
+        return None
+    opened = np.flatnonzero(open_path)
+    return float(time_s[opened[-1] + 1] if opened.size else time_s[0])

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from material.fileio import InputError
-from sph_impact import analysis, output
+from sph_impact import analysis, closure, departure, output
 from sph_impact.bodies import build_state
 from sph_impact.case import ImpactCase
 from sph_impact.integrator import time_step
@@ -29,6 +29,8 @@ from sph_impact.step import initialize, step
 HISTORY = ["time_us", "projectile_velocity_km_s", "kinetic_J", "internal_J", "plastic_work_J",
            "friction_heat_J", "contact_J", "boundary_work_J", "balance_error_percent",
            "open_hole_area_mm2"]
+CLOSURE = ["time_us", "open_path", "throat_radius_mm", "open_area_mm2", "plate_debris_particles",
+           "removed_particles"]
 
 
 class SimulationFaultError(RuntimeError):
@@ -91,6 +93,9 @@ def _save(path: Path, state: State, meta: dict) -> None:
 
     arrays = to_arrays(state)
     arrays["history"] = np.array(meta["history"], float).reshape(-1, len(HISTORY))
+    arrays["closure"] = np.array(meta["closure"], float).reshape(-1, len(CLOSURE))
+    arrays["long_run"] = np.array([meta["removed"], meta["passed_us"], meta["next_closure_us"],
+                                   meta["next_departure_us"]], float)
     arrays["meta"] = np.array([meta["e0"], meta["frame"]])
     arrays["domain"] = meta["domain"]
     arrays["fingerprint"] = np.array(meta["fingerprint"])
@@ -104,7 +109,11 @@ def _load(path: Path) -> tuple[State, dict]:
         arrays = {k: f[k] for k in f.files}
     meta = {"history": [list(r) for r in arrays["history"]], "e0": float(arrays["meta"][0]),
             "frame": int(arrays["meta"][1]), "domain": arrays["domain"],
-            "fingerprint": str(arrays["fingerprint"])}
+            "fingerprint": str(arrays["fingerprint"]),
+            "closure": [list(r) for r in arrays["closure"]], "stop": None}
+    removed, passed, next_closure, next_departure = arrays["long_run"]
+    meta.update(removed=int(removed), passed_us=float(passed),
+                next_closure_us=float(next_closure), next_departure_us=float(next_departure))
     return from_arrays(arrays), meta
 
 
@@ -137,8 +146,9 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
         initial = None
         initialize(state)
         meta = {"history": [], "e0": analysis.total_energy_J(analysis.energies(state)),
-                "frame": 0,
-                "domain": _domain(case, state), "fingerprint": fp}
+                "frame": 0, "domain": _domain(case, state), "fingerprint": fp,
+                "closure": [], "removed": 0, "passed_us": math.nan, "next_closure_us": 0.0,
+                "next_departure_us": 0.0, "stop": None}
     if initial is None:
         from sph_impact.state import copy
 
@@ -158,16 +168,19 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
     try:
         if state.step == 0 and frame_due():
             _frame(out_dir, state, case, meta, axis_xy)
-        while state.t < end * (1 - 1e-12):
+        while state.t < end * (1 - 1e-12) and meta["stop"] is None:
             dt = min(time_step(state, state.omega_contact), end - state.t)
             step(state, dt)
             bar.update(dt * 1e6)
+            if case.analysis == "impact":
+                _long_run(state, case, meta, axis_xy)
             en = analysis.energies(state)
             balance = analysis.balance_percent(en, meta["e0"])
             check(state, out_dir, meta, balance, nc.max_energy_error_percent)
-            if state.step % nc.history_every == 0 or state.t >= end * (1 - 1e-12):
+            last = state.t >= end * (1 - 1e-12) or meta["stop"] is not None
+            if state.step % nc.history_every == 0 or last:
                 meta["history"].append(_history_row(state, initial, case, en, balance, axis_xy))
-            if frame_due():
+            if frame_due() or (last and meta["frame"] < len(frame_times)):
                 _frame(out_dir, state, case, meta, axis_xy)
             if state.step % nc.checkpoint_every == 0:
                 _save(ckpt, state, meta)
@@ -177,10 +190,61 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
     finally:
         bar.close()
     result = analysis.result(case, state, initial, meta, axis_xy)
+    if case.analysis == "impact":
+        result.update(_long_run_result(case, state, meta))
+        output.write_csv(out_dir / "closure.csv", CLOSURE, meta["closure"])
     output.write_csv(out_dir / "history.csv", HISTORY, meta["history"])
     output.write_json(out_dir / "result.json", result)
     _save(ckpt, state, meta)
     return result
+
+
+def _long_run(state: State, case: ImpactCase, meta: dict, axis_xy: tuple[float, float]
+              ) -> None:
+    """After a step of an impact: take out what departed, measure the hole, apply the stop
+    rule (sph_impact.departure, sph_impact.closure; docs/sph.md, "Long runs")."""
+    nc = case.numerics
+    t_us = state.t * 1e6
+    k = analysis.plate_body(case)
+    plate = case.bodies[k]
+    if nc.departure_every_us > 0 and t_us >= meta["next_departure_us"]:
+        gone = departure.remove_departed(state, k, plate.center_m[:2],
+                                         0.5 * min(plate.size_m[:2]))
+        meta["removed"] += gone.particles
+        meta["next_departure_us"] = t_us + nc.departure_every_us
+    if nc.closure_every_us <= 0 or t_us < meta["next_closure_us"]:
+        return
+    meta["next_closure_us"] = t_us + nc.closure_every_us
+    shut = analysis.plate_closure(state, case, axis_xy)
+    meta["closure"].append([t_us, float(shut.open_path), shut.throat_radius_m * 1e3,
+                            shut.line_of_sight_area_m2 * 1e6, shut.debris_particles,
+                            meta["removed"]])
+    if math.isnan(meta["passed_us"]) and analysis.projectile_passed(state, case):
+        meta["passed_us"] = t_us
+    if math.isnan(meta["passed_us"]):
+        return
+    rows = np.array([r for r in meta["closure"] if r[0] >= meta["passed_us"]])
+    meta["stop"] = closure.settled(rows[:, 0] * 1e-6, rows[:, 1] > 0, rows[:, 2], rows[:, 3],
+                                   nc.settle_window_us * 1e-6, nc.settle_fraction)
+
+
+def _long_run_result(case: ImpactCase, state: State, meta: dict) -> dict:
+    rows = np.array(meta["closure"], float).reshape(-1, len(CLOSURE))
+    after = rows[rows[:, 0] >= meta["passed_us"]] if not math.isnan(meta["passed_us"]) \
+        else rows[:0]
+    closed_at = closure.closure_time_s(after[:, 0] * 1e-6, after[:, 1] > 0) \
+        if len(after) else None
+    nc = case.numerics
+    return {
+        "model": case.bodies[analysis.plate_body(case)].material.name,
+        "stop": meta["stop"] or "end time",
+        "stop_rule": {"window_us": nc.settle_window_us, "fraction": nc.settle_fraction,
+                      "closure_every_us": nc.closure_every_us},
+        "passed_us": None if math.isnan(meta["passed_us"]) else meta["passed_us"],
+        "closure_time_us": None if closed_at is None else closed_at * 1e6,
+        "removed_particles": meta["removed"],
+        "removed_mass_mg": state.mass_removed * 1e6,
+    }
 
 
 def _history_row(state: State, initial: State, case: ImpactCase, en: dict, balance: float,

@@ -81,6 +81,11 @@ class State:
     energy_contact: float = 0.0  # penalty potential now stored
     impulse_held: np.ndarray = field(default_factory=lambda: np.zeros(3))
     impulse_contact: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    # what :func:`remove` took out of the run (departed debris), so that the balances still
+    # close: its energy (kinetic + internal), mass and momentum
+    energy_removed: float = 0.0
+    mass_removed: float = 0.0
+    momentum_removed: np.ndarray = field(default_factory=lambda: np.zeros(3))
     # scratch, rebuilt every step (not part of a checkpoint)
     scratch: dict = field(default_factory=dict, repr=False)
 
@@ -102,6 +107,40 @@ class State:
         bench case against 6)."""
         for name in PARTICLE_FIELDS:
             setattr(self, name, np.take(getattr(self, name), order, axis=0))
+
+
+def remove(state: State, gone: np.ndarray) -> None:
+    """Take the particles of mask ``gone`` out of the run, their energy, mass and momentum
+    into the removed accounts; the next step rebuilds the neighbour lists."""
+    if not gone.any():
+        return
+    v = velocity_at_step(state)[gone]
+    m = state.m[gone]
+    state.energy_removed += 0.5 * float(np.sum(m * np.sum(v * v, axis=1))) \
+        + float(m @ state.e[gone])
+    state.mass_removed += float(m.sum())
+    state.momentum_removed = state.momentum_removed + m @ v
+    keep = ~gone
+    for name in PARTICLE_FIELDS:
+        setattr(state, name, np.compress(keep, getattr(state, name), axis=0))
+    sc = state.scratch
+    for name in [k for k, v in sc.items() if isinstance(v, np.ndarray) and k != "nbr_buffer"]:
+        del sc[name]  # in the old particle order; "offsets" would size the new lists wrongly
+    sc["force_rebuild"] = True
+
+
+def retire_sphere(state: State) -> None:
+    """Stop the rigid sphere's contact: it flies on at its velocity (its kinetic energy stays
+    in the accounts) and the contact time-step limit comes from the walls alone."""
+    sp = state.sphere
+    if sp is None or not sp.active:
+        return
+    sp.active = False
+    sp.velocity = sphere_velocity_at_step(state)  # no acceleration from here on
+    sp.accel = np.zeros(3)
+    has_walls = state.walls.shape[0] > 0 and state.n > 0
+    state.omega_contact = float(np.sqrt(np.max(state.k_contact / state.m))) if has_walls \
+        else 0.0
 
 
 def allocate(n: int, materials: np.ndarray, h: float, dx: float, kernel: int) -> State:
@@ -137,10 +176,11 @@ def to_arrays(state: State) -> dict[str, np.ndarray]:
     out["periodic"] = np.stack([state.period, state.origin])
     scalars = np.array([state.h, state.dx, state.kernel, state.t, state.step, state.dt_prev,
                         state.work_boundary, state.heat_friction, state.energy_contact,
-                        state.omega_contact])
+                        state.omega_contact, state.energy_removed, state.mass_removed])
     out["scalars"] = scalars
     out["impulse_held"] = state.impulse_held
     out["impulse_contact"] = state.impulse_contact
+    out["momentum_removed"] = state.momentum_removed
     if state.sphere is not None:
         sp = state.sphere
         out["sphere_vectors"] = np.stack([sp.center, sp.velocity, sp.accel, sp.axis])
@@ -161,6 +201,8 @@ def from_arrays(arrays: dict[str, np.ndarray]) -> State:
     state.work_boundary, state.heat_friction, state.energy_contact = (float(v) for v in sc[6:9])
     state.impulse_held = np.array(arrays["impulse_held"])
     state.impulse_contact = np.array(arrays["impulse_contact"])
+    state.energy_removed, state.mass_removed = float(sc[10]), float(sc[11])
+    state.momentum_removed = np.array(arrays["momentum_removed"])
     if "sphere_vectors" in arrays:
         vec, ss = arrays["sphere_vectors"], arrays["sphere_scalars"]
         state.sphere = RigidSphere(center=vec[0].copy(), velocity=vec[1].copy(),

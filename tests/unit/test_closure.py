@@ -114,8 +114,19 @@ def test_debris_is_what_no_piece_ties_to_the_column_side() -> None:
     x = _plate()
     ring = x[_radius(x) > 1.5e-3]
     plug = x[_radius(x) < 1.0e-3]  # a plug 0.5 mm clear of the wall all round: not held
-    held = closure.held_by_plate(np.vstack([ring, plug]), AXIS, DX, REACH)
+    x = np.vstack([ring, plug])
+    held = closure.held_by_plate(x, DX, closure.side_band(x, AXIS, DX, REACH))
     assert held[:len(ring)].all() and not held[len(ring):].any()
+    # with clamps, the clamped pieces hold: the ring's outermost particles clamped
+    clamped = np.zeros((len(x), 3), bool)
+    clamped[:len(ring)] = np.abs(ring[:, :2]).max(axis=1, keepdims=True) > 3.5e-3
+    anchored = closure.anchors(x, clamped, AXIS, REACH, DX)
+    assert np.array_equal(closure.held_by_plate(x, DX, anchored), held)
+    # a clamped plate's debris far out at its side is not held: it touches no clamp
+    far = np.array([[3.7e-3, 0.0, 5e-3]])
+    x = np.vstack([x, far])
+    anchored = closure.anchors(x, np.vstack([clamped, [[False] * 3]]), AXIS, REACH, DX)
+    assert not closure.held_by_plate(x, DX, anchored)[-1]
 
 
 def test_a_column_with_no_plate_left_is_open_across_it() -> None:
@@ -128,3 +139,36 @@ def test_a_column_with_no_plate_left_is_open_across_it() -> None:
 def test_a_column_narrower_than_four_spacings_is_refused() -> None:
     with pytest.raises(ValueError, match="reach: expected more than 4 particle spacings"):
         closure.measure(_plate(), AXIS, DX, 3 * DX)
+
+
+WINDOW = 20e-6
+T = np.arange(0.0, 60.5e-6, 1e-6)  # a reading every microsecond
+
+
+def test_the_stop_rule_waits_for_a_whole_window() -> None:
+    shut = np.zeros(T.size, bool)
+    assert closure.settled(T[:15], shut[:15], np.zeros(15), np.zeros(15), WINDOW, 0.02) is None
+
+
+def test_a_hole_closed_over_the_whole_window_has_healed() -> None:
+    open_path = T < 35e-6  # closed from 35 us, the window 40-60 us all closed
+    throat = np.where(open_path, 0.5e-3, 0.0)
+    assert closure.settled(T, open_path, throat, throat, WINDOW, 0.02) == "healed"
+    assert closure.closure_time_s(T, open_path) == pytest.approx(35e-6)
+
+
+def test_a_hole_that_reopens_inside_the_window_has_not_settled() -> None:
+    open_path = (T < 30e-6) | ((T > 45e-6) & (T < 48e-6))  # the breathing hole
+    throat = np.where(open_path, 0.3e-3, 0.0)
+    assert closure.settled(T, open_path, throat, throat, WINDOW, 0.02) is None
+    assert closure.closure_time_s(T, open_path) == pytest.approx(48e-6)
+
+
+def test_an_open_hole_settles_when_its_measures_stop_changing() -> None:
+    open_path = np.ones(T.size, bool)
+    throat = 0.6e-3 + 0.2e-3 * np.exp(-T / 5e-6)  # 40-60 us: it moves by 1e-4 of itself
+    area = np.pi * throat**2
+    assert closure.settled(T, open_path, throat, area, WINDOW, 0.02) == "settled open"
+    assert closure.settled(T[:25], open_path[:25], throat[:25], area[:25], WINDOW,
+                           0.02) is None  # 4-24 us: it shrinks by 13 %
+    assert closure.closure_time_s(T, open_path) is None
