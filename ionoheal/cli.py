@@ -138,6 +138,17 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("impact", help="SPH simulation of an impact test (paper §2.5)")
     p.add_argument("--test", type=int, default=None, help="test number of Table 1")
     p.add_argument("--case", default=None, help="TOML case file")
+    p.add_argument("--all", action="store_true",
+                   help="every test of the table on Dask: DIR/testN, DIR/table6.md")
+    p.add_argument("--model", default=None,
+                   help="the plate's material set (default table7; a preset or TOML path)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="with --all: LocalCluster workers (default: one per core; 0: no Dask)")
+    p.add_argument("--scheduler", default=None,
+                   help="with --all: address of an existing Dask scheduler")
+    p.add_argument("--explain", default=None, metavar="DIR",
+                   help="why the finished run in DIR has an open or a closed hole "
+                        "(DIR/explain.md)")
     p.add_argument("--tests-file", default=None,
                    help="impact test table (default: the paper's, "
                    "sph_impact/data/impact_tests.csv)")
@@ -145,7 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--end-us", type=float, default=None, help="simulated time, microseconds")
     p.add_argument("--resume", action="store_true", help="continue from DIR's checkpoint")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--out", required=True)
+    p.add_argument("--out", default=None, help="the run's folder (not with --explain)")
     p.set_defaults(func=commands.cmd_impact)
 
     p = sub.add_parser("taylor", help="SPH copper Taylor bar on a rigid wall (validation)")

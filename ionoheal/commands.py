@@ -256,8 +256,23 @@ def cmd_impact(args: argparse.Namespace) -> int:
     import sph_impact  # noqa: PLC0415 - Numba kernels load only when needed
     from sph_impact.paper_tests import PAPER_IMPACT_TESTS, read_impact_tests  # noqa: PLC0415
 
-    if (args.test is None) == (args.case is None):
-        raise InputError("impact: expected exactly one of --test N or --case FILE")
+    if args.explain is not None:
+        if args.test is not None or args.case is not None or args.all or args.out is not None:
+            raise InputError("impact: --explain DIR reads a finished run: no --test, --case, "
+                             "--all or --out with it")
+        return _impact_explain(Path(args.explain))
+    if sum((args.test is not None, args.case is not None, args.all)) != 1:
+        raise InputError("impact: expected exactly one of --test N, --case FILE or --all")
+    if args.out is None:
+        raise InputError("impact: --out DIR: expected the folder for the run's files")
+    if args.model is not None and args.case is not None:
+        raise InputError("impact: --model sets the paper tests' plate; a case file names its "
+                         "own materials")
+    if (args.workers is not None or args.scheduler is not None) and not args.all:
+        raise InputError("impact: --workers and --scheduler go with --all")
+    model = args.model or "table7"
+    if args.all:
+        return _impact_sweep(args, model)
     if args.case is not None:
         case = sph_impact.load_case(args.case)
     else:
@@ -266,9 +281,54 @@ def cmd_impact(args: argparse.Namespace) -> int:
             raise InputError(f"--test {args.test}: expected one of {sorted(tests)}")
         t = tests[args.test]
         case = sph_impact.paper_test_case(t.velocity_km_s, t.thickness_mm,
-                                          t.projectile_diameter_mm, name=f"test{t.test}")
+                                          t.projectile_diameter_mm, material=model,
+                                          name=f"test{t.test}")
     case = case.with_overrides(spacing_mm=args.spacing_mm, end_us=args.end_us)
     return _run_sph(case, Path(args.out), not args.quiet, args.resume)
+
+
+def _impact_explain(run_dir: Path) -> int:
+    from sph_impact import explain  # noqa: PLC0415
+
+    text = explain.markdown(explain.explain(run_dir), run_dir)
+    atomic_write_text(run_dir / "explain.md", text)
+    print(text, end="")
+    print(f"wrote {run_dir / 'explain.md'}")
+    return 0
+
+
+def _impact_sweep(args: argparse.Namespace, model: str) -> int:
+    """Every test of the table on Dask through the forward runner (each run resumable from
+    its checkpoint, each finished one cached), then DIR/table6.md and the figure."""
+    from calibration.forward import ForwardError, ForwardRunner, ForwardTask  # noqa: PLC0415
+    from sph_impact import sweep  # noqa: PLC0415
+    from sph_impact.case import resolve_material  # noqa: PLC0415
+    from sph_impact.paper_tests import PAPER_IMPACT_TESTS, read_impact_tests  # noqa: PLC0415
+
+    table = args.tests_file or PAPER_IMPACT_TESTS
+    tests = read_impact_tests(table)
+    resolve_material(model, None, "--model", "model")  # a bad name fails here, not on a worker
+    spacing = sweep.SWEEP_SPACING_MM if args.spacing_mm is None else args.spacing_mm
+    if not spacing > 0:
+        raise InputError(f"--spacing-mm: expected > 0, got {spacing}")
+    out = Path(args.out).resolve()
+    tasks = [ForwardTask("sph_impact.sweep:run_test", {
+        "test": t.test, "out_dir": str(out), "spacing_mm": spacing, "model": model,
+        "end_us": args.end_us, "tests_file": None if args.tests_file is None else
+        str(Path(args.tests_file).resolve())}) for t in tests]
+    try:
+        with ForwardRunner(out / "cache", scheduler=args.scheduler, n_workers=args.workers,
+                           progress=not args.quiet, log_path=out / "sweep.log") as runner:
+            results = runner.map(tasks)
+    except ForwardError as exc:  # a fault in a run: the others are kept, a rerun resumes
+        print(f"ionoheal: error: {exc}", file=sys.stderr)
+        return 1
+    source = f"SPH, {model}, spacing {spacing:g} mm, tests of {table}"
+    files = sweep.write_sweep(out, tests, {t.test: r for t, r in zip(tests, results,
+                                                                    strict=True)}, source)
+    print((out / "table6.md").read_text())
+    print("wrote " + ", ".join(str(f) for f in files))
+    return 0
 
 
 def cmd_taylor(args: argparse.Namespace) -> int:

@@ -187,6 +187,8 @@ def result(case: ImpactCase, state: State, initial: State, meta: dict,
         hole = through_hole_area(state, initial, case, axis_xy)
         shut = plate_closure(state, case, axis_xy)
         out.update({
+            "plate_thickness_mm": plate.size_m[2] * 1e3,
+            "projectile_diameter_mm": case.bodies[projectile_index(case)].diameter_m * 1e3,
             "v_in_km_s": v_in * 1e-3, "v_out_km_s": v_out * 1e-3,
             # through = the whole projectile beyond the exit face and still moving on; whether
             # the hole stays open is the separate measure below (0 = closed behind it)

@@ -56,6 +56,7 @@ class Numerics:
     artificial_stress_n: float = 4.0
     contact_stiffness: float = 5.0  # kappa of contact.py
     checkpoint_every: int = 500  # steps
+    checkpoint_every_s: float = 60.0  # wall seconds: a killed long run loses at most this
     history_every: int = 5  # steps between history.csv rows
     frames: int = 5  # VTU/PNG frames over the run (first and last included)
     max_energy_error_percent: float = 25.0  # beyond this the run is stopped as runaway

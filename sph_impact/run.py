@@ -4,16 +4,20 @@ progress bar, then measure and write the results.
 Faults (NaN/inf, non-positive density, runaway energy, a particle outside the domain) stop the
 run with one line naming step, time, particle and quantity, after the failing state has been
 written to DIR/fault_checkpoint.npz. Checkpoints (DIR/checkpoint.npz) are written every
-``numerics.checkpoint_every`` steps; the step after a checkpoint always rebuilds the neighbour
-lists, so that a resumed run repeats the uninterrupted one operation for operation (the same
-number of threads assumed: each particle's sums run in a fixed order, so results do not depend
-on the thread schedule).
+``numerics.checkpoint_every`` steps; the step after such a checkpoint always rebuilds the
+neighbour lists, so that a run resumed from it repeats the uninterrupted one operation for
+operation (the same number of threads assumed: each particle's sums run in a fixed order, so
+results do not depend on the thread schedule). Between them a checkpoint is also written every
+``numerics.checkpoint_every_s`` wall seconds, so that a killed long run loses minutes; it
+forces no rebuild (the run must not depend on the wall clock), so a run resumed from one
+sorts its particles earlier than the uninterrupted run and departs from it at round-off.
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -99,6 +103,7 @@ def _save(path: Path, state: State, meta: dict) -> None:
     arrays["meta"] = np.array([meta["e0"], meta["frame"]])
     arrays["domain"] = meta["domain"]
     arrays["fingerprint"] = np.array(meta["fingerprint"])
+    arrays["stop"] = np.array(meta["stop"] or "")
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     output.atomic_write_bytes(path, buf.getvalue())
@@ -110,7 +115,8 @@ def _load(path: Path) -> tuple[State, dict]:
     meta = {"history": [list(r) for r in arrays["history"]], "e0": float(arrays["meta"][0]),
             "frame": int(arrays["meta"][1]), "domain": arrays["domain"],
             "fingerprint": str(arrays["fingerprint"]),
-            "closure": [list(r) for r in arrays["closure"]], "stop": None}
+            "closure": [list(r) for r in arrays["closure"]],
+            "stop": str(arrays["stop"]) or None}
     removed, passed, next_closure, next_departure = arrays["long_run"]
     meta.update(removed=int(removed), passed_us=float(passed),
                 next_closure_us=float(next_closure), next_departure_us=float(next_departure))
@@ -165,6 +171,7 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
     def frame_due() -> bool:
         return meta["frame"] < len(frame_times) and state.t >= frame_times[meta["frame"]] - 1e-15
 
+    saved_at = time.monotonic()
     try:
         if state.step == 0 and frame_due():
             _frame(out_dir, state, case, meta, axis_xy)
@@ -185,6 +192,11 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
             if state.step % nc.checkpoint_every == 0:
                 _save(ckpt, state, meta)
                 state.scratch["force_rebuild"] = True
+                saved_at = time.monotonic()
+            elif time.monotonic() - saved_at >= nc.checkpoint_every_s:
+                # no forced rebuild here: the run itself must not depend on the wall clock
+                _save(ckpt, state, meta)
+                saved_at = time.monotonic()
             if progress and state.step % 20 == 0:
                 bar.set_postfix_str(f"step {state.step}, dt {dt * 1e9:.3g} ns")
     finally:

@@ -1,5 +1,7 @@
-"""End to end: ionoheal impact and taylor write their results; bad options exit 2."""
+"""End to end: ionoheal impact and taylor write their results; bad options exit 2; the
+impact sweep's plumbing on two tiny runs."""
 
+import json
 
 import pytest
 
@@ -8,7 +10,15 @@ from tests.cli_runner import run_cli
 
 @pytest.mark.parametrize(("args", "message"), [
     (["impact", "--test", "9", "--out", "o"], "--test 9: expected one of [1, 2, 3, 4, 5, 6]"),
-    (["impact", "--out", "o"], "expected exactly one of --test N or --case FILE"),
+    (["impact", "--out", "o"], "expected exactly one of --test N, --case FILE or --all"),
+    (["impact", "--all", "--test", "1", "--out", "o"], "expected exactly one of --test N"),
+    (["impact", "--test", "1", "--workers", "2", "--out", "o"],
+     "--workers and --scheduler go with --all"),
+    (["impact", "--all", "--model", "nope", "--out", "o"], "--model: model: expected a material"),
+    (["impact", "--all", "--spacing-mm", "0", "--out", "o"], "--spacing-mm: expected > 0"),
+    (["impact", "--test", "1"], "--out DIR: expected the folder"),
+    (["impact", "--explain", "o", "--test", "1"], "--explain DIR reads a finished run"),
+    (["impact", "--explain", "o"], "o: expected a finished impact run"),
     (["impact", "--case", "missing.toml", "--out", "o"], "missing.toml: file not found"),
     (["taylor", "--velocity-m-s", "-5", "--out", "o"], "velocity_m_s"),
     (["taylor", "--velocity-m-s", "130", "--wall-friction", "-0.1", "--out", "o"],
@@ -25,3 +35,47 @@ def test_bad_impact_options_exit_2_with_one_line(tmp_path, args, message) -> Non
     out = run_cli(*args, check=False, cwd=tmp_path)  # a traceback would raise here
     assert out.returncode == 2, out.stderr
     assert message in out.stderr
+
+
+SWEEP_TABLE = ("test,velocity_km_s,thickness_mm,projectile_diameter_mm,healed,"
+               "exit_melt_zone_diameter_mm\n1,1.93,2,1.5,yes,1.5\n4,3.90,2,1.5,no,4\n")
+
+
+def test_sweep_writes_table6_and_a_rerun_recomputes_nothing(tmp_path) -> None:
+    # two 2 mm tests at 0.8 mm (two layers) to 4 us, in process: the sweep's plumbing
+    table = tmp_path / "tests.csv"
+    table.write_text(SWEEP_TABLE)
+    args = ("impact", "--all", "--tests-file", table, "--spacing-mm", "0.8", "--end-us", "4",
+            "--workers", "0", "--quiet", "--out", tmp_path / "sweep")
+    first = run_cli(*args)
+    out = tmp_path / "sweep"
+    results = json.loads((out / "sweep.json").read_text())["results"]
+    assert sorted(results) == ["1", "4"]
+    for test in ("1", "4"):
+        on_disk = json.loads((out / f"test{test}" / "result.json").read_text())
+        assert results[test] == on_disk and on_disk["spacing_mm"] == pytest.approx(0.8)
+    md = (out / "table6.md").read_text()
+    matched = sum(results[t]["healed"] == (t == "1") for t in results)
+    assert f"Healing outcomes matched: **{matched} of 2**" in md
+    rows = [line for line in md.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert [r.split(" | ")[0] for r in rows] == ["| 1", "| 4"]
+    assert (out / "open_area.png").stat().st_size > 0
+    assert "table6.md" in first.stdout
+    run_cli(*args)  # again: both runs read from the cache
+    log = [json.loads(line) for line in (out / "sweep.log").read_text().splitlines()]
+    assert [entry["cached"] for entry in log] == [False, False, True, True]
+
+
+def test_explain_names_the_state_of_the_hole_from_the_run(tmp_path) -> None:
+    run = tmp_path / "t1"
+    run_cli("impact", "--test", "1", "--spacing-mm", "0.8", "--end-us", "4", "--quiet",
+            "--out", run)
+    result = json.loads((run / "result.json").read_text())
+    out = run_cli("impact", "--explain", run)
+    text = (run / "explain.md").read_text()
+    assert text in out.stdout
+    state = "closed" if result["healed"] else "open"
+    assert text.startswith(f"# Why the hole of {run} is {state}")
+    if not result["healed"]:
+        assert f"throat radius {result['throat_radius_final_mm']:.3f} mm at the end" in text
+    assert f"the plate lost {result['plate_mass_lost_mg']:.2f} mg" in text

@@ -1,0 +1,75 @@
+"""Benchmark: the six impact tests of the paper as one sweep (target: under 30 min on 2 cores).
+
+    python bench/sweep.py [--json] [--spacing-mm 0.4] [--workers 2] [--out DIR]
+
+Runs ``ionoheal impact --all`` (sph_impact.sweep.run_test on a Dask LocalCluster of
+``--workers`` processes, one Numba thread each) in a fresh folder (a temporary one unless
+--out), every run computed to its stop rule. Prints the wall time of the sweep, each test's
+simulated time, steps, stop and wall time (from the runner's log), and the Table 6 matches.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # the workers inherit it
+
+from ionoheal.cli import main as ionoheal  # noqa: E402
+from sph_impact.paper_tests import PAPER_IMPACT_TESTS, read_impact_tests  # noqa: E402
+from sph_impact.sweep import SWEEP_SPACING_MM  # noqa: E402
+
+
+def sweep(out: Path, spacing_mm: float, workers: int) -> dict:
+    t0 = time.perf_counter()
+    with contextlib.redirect_stdout(io.StringIO()):  # its table: the figures come below
+        code = ionoheal(["impact", "--all", "--spacing-mm", str(spacing_mm), "--workers",
+                         str(workers), "--quiet", "--out", str(out)])
+    wall = time.perf_counter() - t0
+    if code != 0:
+        raise SystemExit(code)
+    results = json.loads((out / "sweep.json").read_text())["results"]
+    walls = {}
+    for line in (out / "sweep.log").read_text().splitlines():
+        entry = json.loads(line)
+        walls[str(entry["kwargs"]["test"])] = entry["wall_s"]
+    tests = {str(t.test): t for t in read_impact_tests(PAPER_IMPACT_TESTS)}
+    rows = {k: {"end_time_us": r["end_time_us"], "steps": r["steps"], "stop": r["stop"],
+                "healed": r["healed"], "measured_healed": tests[k].healed,
+                "wall_s": walls.get(k)} for k, r in results.items()}
+    return {"spacing_mm": spacing_mm, "workers": workers, "wall_s": round(wall, 1),
+            "matched": sum(r["healed"] == r["measured_healed"] for r in rows.values()),
+            "tests": rows}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--spacing-mm", type=float, default=SWEEP_SPACING_MM)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=None, help="keep the runs here")
+    args = parser.parse_args()
+    if args.out is not None:
+        report = sweep(args.out, args.spacing_mm, args.workers)
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            report = sweep(Path(tmp) / "sweep", args.spacing_mm, args.workers)
+    if args.json:
+        print(json.dumps(report))
+        return
+    print(f"sweep at {report['spacing_mm']} mm on {report['workers']} workers: "
+          f"{report['wall_s']} s, Table 6 outcomes matched {report['matched']} of "
+          f"{len(report['tests'])}")
+    for k, r in sorted(report["tests"].items()):
+        print(f"  test {k}: {r['end_time_us']:.1f} us, {r['steps']} steps, {r['stop']}, "
+              f"healed {r['healed']} (measured {r['measured_healed']}), {r['wall_s']:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,126 @@
+"""The impact tests as a sweep: one run per test, each resumable from its own checkpoint, and
+the Table 6 comparison of what they give against what the paper measured.
+
+:func:`run_test` is the unit of work a scheduler hands out (its arguments are plain JSON);
+:func:`table6_markdown` and :func:`open_area_png` read the finished runs' directories. The
+app layer (``ionoheal impact --all``) maps the tests on Dask through the forward runner.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+from material.fileio import atomic_write_bytes, atomic_write_text
+from sph_impact.case import paper_test_case
+from sph_impact.paper_tests import PAPER_IMPACT_TESTS, ImpactTest, read_impact_tests
+from sph_impact.run import run_case
+
+# The sweep's default spacing: 0.4 mm, five particles through the thinnest (2 mm) plate and
+# more than three across the projectile's radius, about the paper's own resolution (§2.5).
+# The single-test default (ten through, docs/sph.md) costs 10-30x more per test.
+SWEEP_SPACING_MM = 0.4
+MELT_ZONE_KEY = "exit_melt_zone_diameter_mm"  # the observation column of impact_tests.csv
+
+
+def run_directory(out_dir: str | Path, test: int) -> Path:
+    return Path(out_dir) / f"test{test}"
+
+
+def run_test(test: int, out_dir: str, spacing_mm: float = SWEEP_SPACING_MM,
+             model: str = "table7", end_us: float | None = None,
+             tests_file: str | None = None) -> dict:
+    """Run impact test ``test`` of the table into out_dir/testN, from its checkpoint when
+    one is there (a finished run is read back, not rerun); return its result.json."""
+    tests = {t.test: t for t in read_impact_tests(tests_file or PAPER_IMPACT_TESTS)}
+    t = tests[test]
+    case = paper_test_case(t.velocity_km_s, t.thickness_mm, t.projectile_diameter_mm,
+                           spacing_mm=spacing_mm, end_us=end_us, material=model,
+                           name=f"test{t.test}")
+    return run_case(case, run_directory(out_dir, test), progress=False, resume=True)
+
+
+def _fmt(value: float | None, digits: int = 2) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    return f"{value:.{digits}f}"
+
+
+def _measured_melt_zone(t: ImpactTest) -> float | None:
+    text = t.observations.get(MELT_ZONE_KEY, "")
+    return float(text) if text else None
+
+
+def table6_markdown(tests: Sequence[ImpactTest], results: dict[int, dict], source: str
+                    ) -> str:
+    """Table 6 and the §3.1 exit melt zones, measured against simulated, with the count of
+    outcomes that match. results: test number -> result.json."""
+    lines = [
+        f"Impact tests against the paper's Table 6 and §3.1 (simulated: {source}).",
+        "",
+        "| test | v [km/s] | plate [mm] | healed, measured | healed, simulated | closure "
+        "[µs] | stop | exit melt zone, measured [mm] | exit melt zone, simulated [mm] | "
+        "v_out [km/s] |",
+        "|---:|---:|---:|---|---|---:|---|---:|---:|---:|",
+    ]
+    matched = 0
+    for t in tests:
+        r = results[t.test]
+        matched += r["healed"] == t.healed
+        lines.append(
+            f"| {t.test} | {t.velocity_km_s:g} | {t.thickness_mm:g} | "
+            f"{'yes' if t.healed else 'no'} | {'yes' if r['healed'] else 'no'} | "
+            f"{_fmt(r.get('closure_time_us'), 1)} | {r.get('stop', '–')} at "
+            f"{r['end_time_us']:.0f} µs | {_fmt(_measured_melt_zone(t), 1)} | "
+            f"{_fmt(r[MELT_ZONE_KEY])} | {_fmt(r['v_out_km_s'])} |")
+    lines += ["", f"Healing outcomes matched: **{matched} of {len(tests)}**.", ""]
+    return "\n".join(lines)
+
+
+def read_closure(run_dir: str | Path) -> dict[str, list[float]]:
+    """A run's closure.csv as columns."""
+    with open(Path(run_dir) / "closure.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    return {key: [float(r[key]) for r in rows] for key in (rows[0] if rows else {})}
+
+
+def open_area_png(path: Path, runs: dict[int, Path], title: str) -> None:
+    """Open line-of-sight area and throat radius against time, one line per test."""
+    import matplotlib  # noqa: PLC0415 - figures only when asked
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    fig, (ax_area, ax_throat) = plt.subplots(2, 1, figsize=(7.5, 6.5), dpi=120, sharex=True)
+    for test, run_dir in sorted(runs.items()):
+        c = read_closure(run_dir)
+        ax_area.plot(c["time_us"], c["open_area_mm2"], label=f"test {test}")
+        ax_throat.plot(c["time_us"], c["throat_radius_mm"], label=f"test {test}")
+    ax_area.set_ylabel("open line-of-sight area [mm²]")
+    ax_throat.set_ylabel("throat radius [mm]")
+    ax_throat.set_xlabel("time [µs]")
+    ax_area.set_title(title)
+    ax_area.legend(ncol=3, fontsize=8)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def write_sweep(out_dir: str | Path, tests: Sequence[ImpactTest], results: dict[int, dict],
+                source: str) -> list[Path]:
+    """DIR/table6.md, DIR/open_area.png and DIR/sweep.json from the finished runs."""
+    out_dir = Path(out_dir)
+    table = out_dir / "table6.md"
+    atomic_write_text(table, table6_markdown(tests, results, source))
+    figure = out_dir / "open_area.png"
+    open_area_png(figure, {t.test: run_directory(out_dir, t.test) for t in tests}, source)
+    summary = out_dir / "sweep.json"
+    atomic_write_text(summary, json.dumps({"source": source, "results": {
+        str(k): v for k, v in sorted(results.items())}}, indent=2) + "\n")
+    return [table, figure, summary]
