@@ -58,7 +58,8 @@ class Numerics:
     checkpoint_every: int = 500  # steps
     checkpoint_every_s: float = 60.0  # wall seconds: a killed long run loses at most this
     history_every: int = 5  # steps between history.csv rows
-    frames: int = 5  # VTU/PNG frames over the run (first and last included)
+    frames: int = 5  # VTU/PNG frames over the run (first and last included), at least
+    frame_every_us: float = 0.0  # > 0: a frame every this many us, when that gives more
     max_energy_error_percent: float = 25.0  # beyond this the run is stopped as runaway
     # Impacts after perforation (docs/sph.md, "Long runs"): the closure measure every
     # closure_every_us; departed debris and the projectile taken out every departure_every_us
@@ -315,6 +316,8 @@ def load_case(path: str | Path) -> ImpactCase:
 # --- the paper's impact tests and the Taylor bar as cases ---------------------------------
 
 PLATE_MM = 12.0  # in-plane plate size; docs/sph.md, "Plate size", gives the sensitivity run
+# Frames of a paper test: one every 20 us (an animation of the hole), at least `frames`.
+IMPACT_NUMERICS = Numerics(frame_every_us=20.0)
 # An impact's default end time: the melt's elastic snap-back closes a puncture in 25-300 us
 # (healing-notes §1.3, §4.1); the stop rule of Numerics ends a run that settles before.
 HEALING_END_US = 300.0
@@ -352,7 +355,8 @@ def paper_test_case(velocity_km_s: float, thickness_mm: float, projectile_diamet
                 velocity_m_s=(0.0, 0.0, -1e3 * v), temperature_K=296.0, diameter_m=d * MM)
     return ImpactCase(name=name or f"impact_v{v:g}_t{t:g}", spacing_m=dx * MM,
                       end_time_s=_positive(end, src, "end_us") * US, bodies=(plate, proj),
-                      friction=friction, analysis="impact", source=src)
+                      friction=friction, analysis="impact", source=src,
+                      numerics=IMPACT_NUMERICS)
 
 
 # A weak shock and compression-dominated plastic flow: the viscosity of PySPH's own Taylor bar

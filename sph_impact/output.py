@@ -63,9 +63,11 @@ def write_vtu(path: Path, state: State) -> None:
 
 
 def section_png(path: Path, state: State, title: str, axis_xy: tuple[float, float],
-                t_max_K: float | None = None) -> None:
+                t_max_K: float | None = None,
+                window_m: tuple[float, float, float, float] | None = None) -> None:
     """Particles within dx of the plane y = y_axis (the two lattice rows that straddle it),
-    coloured by temperature, like the paper's Figs. 8-9."""
+    coloured by temperature, like the paper's Figs. 8-9. window_m: (x_min, x_max, z_min,
+    z_max) to frame, e.g. the plate around the hole; None: all the particles."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -80,6 +82,14 @@ def section_png(path: Path, state: State, title: str, axis_xy: tuple[float, floa
         ax.add_patch(matplotlib.patches.Circle((sp.center[0] * 1e3, sp.center[2] * 1e3),
                                                sp.radius * 1e3, fill=False, color="tab:blue"))
     ax.set_aspect("equal")
+    if window_m is not None:
+        ax.set_xlim(window_m[0] * 1e3, window_m[1] * 1e3)
+        ax.set_ylim(window_m[2] * 1e3, window_m[3] * 1e3)
+        # each particle a disc of one spacing across, so the plate reads as material
+        fig.canvas.draw()
+        points_per_mm = ax.get_window_extent().width * 72.0 / fig.dpi / (
+            (window_m[1] - window_m[0]) * 1e3)
+        sc.set_sizes([(state.dx * 1e3 * points_per_mm) ** 2])
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("z [mm]")
     ax.set_title(f"{title}, t = {state.t * 1e6:.2f} us")
@@ -116,3 +126,14 @@ def open_area(xy: np.ndarray, axis_xy: tuple[float, float], dx: float, reach: fl
 
 def equivalent_diameter(area: float) -> float:
     return 2.0 * math.sqrt(area / math.pi)
+
+
+def animate_gif(path: Path, frames: list[Path], frame_s: float = 0.5) -> None:
+    """The PNG frames as one animated GIF (Pillow, matplotlib's own image library)."""
+    from PIL import Image
+
+    images = [Image.open(f).convert("RGB") for f in frames]
+    buf = io.BytesIO()
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
+                   duration=int(1000 * frame_s), loop=0)
+    atomic_write_bytes(path, buf.getvalue())

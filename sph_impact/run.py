@@ -162,6 +162,9 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
     nc = case.numerics
     end = case.end_time_s
     frame_times = np.linspace(0.0, end, max(nc.frames, 2))
+    if nc.frame_every_us > 0:
+        every = np.append(np.arange(0.0, end, nc.frame_every_us * 1e-6), end)
+        frame_times = every if every.size > frame_times.size else frame_times
     axis_xy = _axis_xy(case)
     bar = tqdm(total=round(end * 1e6, 6), initial=round(state.t * 1e6, 6), unit="us",
                disable=not progress, desc=case.name,
@@ -205,6 +208,9 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
     if case.analysis == "impact":
         result.update(_long_run_result(case, state, meta))
         output.write_csv(out_dir / "closure.csv", CLOSURE, meta["closure"])
+        frames = sorted(out_dir.glob("section_*.png"))
+        if len(frames) > 1:
+            output.animate_gif(out_dir / "section.gif", frames)
     output.write_csv(out_dir / "history.csv", HISTORY, meta["history"])
     output.write_json(out_dir / "result.json", result)
     _save(ckpt, state, meta)
@@ -277,5 +283,14 @@ def _frame(out_dir: Path, state: State, case: ImpactCase, meta: dict,
     melt = max(b.material.johnson_cook.theta_melt_K for b in case.bodies
                if b.kind != "rigid_sphere")
     t_top = min(float(state.T.max()), 1.2 * melt) if state.n else None  # melt visible
-    output.section_png(out_dir / f"section_{k:03d}.png", state, case.name, axis_xy, t_top)
+    window = None
+    if case.analysis == "impact":  # the plate around the hole, not the debris cloud
+        plate = case.bodies[analysis.plate_body(case)]
+        reach = 2.0 * case.bodies[analysis.projectile_index(case)].diameter_m
+        z_top = plate.center_m[2] + 0.5 * plate.size_m[2]
+        t = plate.size_m[2]
+        window = (axis_xy[0] - reach, axis_xy[0] + reach, z_top - t - 0.75 * reach,
+                  z_top + 0.5 * reach)
+    output.section_png(out_dir / f"section_{k:03d}.png", state, case.name, axis_xy, t_top,
+                       window)
     meta["frame"] = k + 1
