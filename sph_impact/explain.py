@@ -105,37 +105,44 @@ def explain(run_dir: str | Path) -> Explanation:
         inward_speed_m_s=float(np.mean(inward)),
         plate_mass_lost_mg=float(result.get("plate_mass_lost_mg", math.nan)),
         plug_mass_mg=plug * 1e6, causes=())
-    return with_causes(e, bool(np.any(~opened[after])) and not e.healed)
+    return with_causes(e, bool(np.any(~opened[after])) and not e.healed,
+                       result.get("closure_time_us"))
 
 
-def with_causes(e: Explanation, closed_then_reopened: bool) -> Explanation:
+def with_causes(e: Explanation, closed_then_reopened: bool,
+                closure_time_us: float | None = None) -> Explanation:
+    """The explanation with the causes its numbers name (module docstring)."""
     causes = []
     if e.healed:
-        causes.append(f"closed: no open path through the plate at the end (smallest throat "
-                      f"{e.smallest_throat_mm:.3f} mm at {e.smallest_throat_at_us:.1f} µs)")
+        since = "" if closure_time_us is None else f" from {closure_time_us:.1f} µs on"
+        causes.append(f"closed: no open path through the plate{since} to the end")
     else:
-        causes.append(f"open: throat radius {e.throat_radius_mm:.3f} mm at the end, smallest "
-                      f"{e.smallest_throat_mm:.3f} mm at {e.smallest_throat_at_us:.1f} µs"
-                      + ("; it read closed at times and reopened" if closed_then_reopened
-                         else ""))
+        causes.append(f"open: throat radius {e.throat_radius_mm:.3f} mm at the end; smallest "
+                      f"reading {e.smallest_throat_mm:.3f} mm at {e.smallest_throat_at_us:.1f} "
+                      f"µs" + ("; it read closed at times and reopened" if closed_then_reopened
+                              else ""))
         share = e.spring_back_mm / e.throat_radius_mm if e.throat_radius_mm > 0 else 0.0
-        if share < SPRING_BACK_SMALL:
-            causes.append(f"no elastic recovery left to close it: the rim's stored elastic "
-                          f"strain gives back {e.spring_back_mm:.4f} mm, {100 * share:.1f} % "
-                          f"of the throat radius")
+        verdict = ": elastic recovery cannot close it" if share < SPRING_BACK_SMALL else ""
+        causes.append(f"the rim's stored elastic strain could give back {e.spring_back_mm:.4f} "
+                      f"mm, {100 * share:.1f} % of the throat radius{verdict}")
         if e.rim_molten_fraction > 0:
             causes.append(f"{100 * e.rim_molten_fraction:.0f} % of the rim is at or above "
                           f"theta_melt, where the Johnson–Cook flow stress is zero: it holds "
                           f"no deviatoric stress to pull the hole shut (rim mean von Mises "
                           f"{e.rim_von_mises_MPa:.2f} MPa)")
-        if abs(e.inward_speed_m_s) < STALLED_M_S:
-            causes.append(f"closure has stalled: the rim moves inwards at "
-                          f"{e.inward_speed_m_s:.2f} m/s")
+        v = e.inward_speed_m_s
+        if abs(v) < STALLED_M_S:
+            causes.append(f"closure has stalled: the rim moves inwards at {v:.2f} m/s")
+        elif v > 0:
+            causes.append(f"the rim still moves inwards at {v:.1f} m/s: the run ended before "
+                          f"the hole settled")
         else:
-            causes.append(f"the rim still moves inwards at {e.inward_speed_m_s:.1f} m/s: the "
-                          f"run ended before the hole settled")
-    causes.append(f"the plate lost {e.plate_mass_lost_mg:.2f} mg; a plug filling the throat "
-                  f"would take {e.plug_mass_mg:.2f} mg")
+            causes.append(f"the rim moves outwards at {-v:.1f} m/s: the hole is opening again "
+                          f"when the run ends")
+        causes.append(f"the plate lost {e.plate_mass_lost_mg:.2f} mg; a plug filling the "
+                      f"throat would take {e.plug_mass_mg:.2f} mg")
+    if e.healed:
+        causes.append(f"the plate lost {e.plate_mass_lost_mg:.2f} mg")
     return Explanation(**{**asdict(e), "causes": tuple(causes)})
 
 

@@ -4,6 +4,7 @@ impact sweep's plumbing on two tiny runs."""
 import json
 
 import pytest
+from PIL import Image
 
 from tests.cli_runner import run_cli
 
@@ -71,6 +72,8 @@ def test_explain_names_the_state_of_the_hole_from_the_run(tmp_path) -> None:
     run_cli("impact", "--test", "1", "--spacing-mm", "0.8", "--end-us", "4", "--quiet",
             "--out", run)
     result = json.loads((run / "result.json").read_text())
+    with Image.open(run / "section.gif") as gif:  # the five frames, animated
+        assert gif.n_frames == len(list(run.glob("section_*.png"))) == 5
     out = run_cli("impact", "--explain", run)
     text = (run / "explain.md").read_text()
     assert text in out.stdout
