@@ -280,8 +280,10 @@ def cmd_impact(args: argparse.Namespace) -> int:
         if args.test not in tests:
             raise InputError(f"--test {args.test}: expected one of {sorted(tests)}")
         t = tests[args.test]
+        # the spacing goes in here, not as an override: the sphere's start gap follows it
         case = sph_impact.paper_test_case(t.velocity_km_s, t.thickness_mm,
-                                          t.projectile_diameter_mm, material=model,
+                                          t.projectile_diameter_mm, spacing_mm=args.spacing_mm,
+                                          end_us=args.end_us, material=model,
                                           name=f"test{t.test}")
     case = case.with_overrides(spacing_mm=args.spacing_mm, end_us=args.end_us)
     return _run_sph(case, Path(args.out), not args.quiet, args.resume)
@@ -323,7 +325,8 @@ def _impact_sweep(args: argparse.Namespace, model: str) -> int:
     except ForwardError as exc:  # a fault in a run: the others are kept, a rerun resumes
         print(f"ionoheal: error: {exc}", file=sys.stderr)
         return 1
-    source = f"SPH, {model}, spacing {spacing:g} mm, tests of {table}"
+    tests_name = args.tests_file or "the paper (sph_impact/data/impact_tests.csv)"
+    source = f"SPH, {model}, spacing {spacing:g} mm, tests of {tests_name}"
     files = sweep.write_sweep(out, tests, {t.test: r for t, r in zip(tests, results,
                                                                     strict=True)}, source)
     print((out / "table6.md").read_text())

@@ -171,7 +171,7 @@ def result(case: ImpactCase, state: State, initial: State, meta: dict,
            axis_xy: tuple[float, float]) -> dict:
     en = energies(state)
     balance = balance_percent(en, meta["e0"])
-    out = {"case": case.name, "particles": state.n, "steps": state.step,
+    out = {"case": case.name, "particles": initial.n, "steps": state.step,
            "end_time_us": state.t * 1e6, "spacing_mm": state.dx * 1e3,
            "energy": {**en, "initial_total_J": meta["e0"], "balance_error_percent": balance},
            "max_temperature_K": float(state.T.max()) if state.n else None}

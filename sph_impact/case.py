@@ -65,10 +65,11 @@ class Numerics:
     # closure_every_us; departed debris and the projectile taken out every departure_every_us
     # (0: never); the run stops once the hole has read closed, or open with its throat and
     # line-of-sight area within settle_fraction of their largest value, over the last
-    # settle_window_us (0: run to the end time).
+    # settle_window_us (0: run to the end time). 40 us: test 1 at 0.4 mm read closed for
+    # spells of 5, 15 and 17 us and opened again after each (docs/healing.md).
     closure_every_us: float = 1.0
     departure_every_us: float = 1.0
-    settle_window_us: float = 20.0
+    settle_window_us: float = 40.0
     settle_fraction: float = 0.02
 
 
