@@ -117,10 +117,11 @@ def through_hole_area(state: State, initial: State, case: ImpactCase,
 
 
 def melt_zone_diameter(state: State, initial: State, case: ImpactCase,
-                       axis_xy: tuple[float, float]) -> float:
-    """Equivalent diameter of the exit face's open hole plus its melted particles (T at or
-    above the Johnson–Cook melting temperature), as one region around the axis."""
-    xy, sel = _layer_xy(state, initial, case, "exit")
+                       axis_xy: tuple[float, float], face: str = "exit") -> float:
+    """Equivalent diameter of a face's open hole plus its melted particles (T at or above
+    the Johnson–Cook melting temperature), as one region around the axis; face "entry" or
+    "exit"."""
+    xy, sel = _layer_xy(state, initial, case, face)
     reach = 3.0 * case.bodies[projectile_index(case)].diameter_m
     area_hole, covered = output.open_area(xy, axis_xy, state.dx, reach)
     p = state.materials[state.mat[sel]]
@@ -200,6 +201,8 @@ def result(case: ImpactCase, state: State, initial: State, meta: dict,
                 through_hole_area(state, initial, case, axis_xy, "exit")) * 1e3,
             "exit_melt_zone_diameter_mm": melt_zone_diameter(state, initial, case,
                                                              axis_xy) * 1e3,
+            "entry_melt_zone_diameter_mm": melt_zone_diameter(state, initial, case, axis_xy,
+                                                              "entry") * 1e3,
             "max_temperature_K": float(state.T[state.body == k].max()),
             "projectile_beyond_exit_face_mm": beyond * 1e3,
             # the hole at the end of the run (sph_impact/closure.py): healed = no open path

@@ -46,6 +46,7 @@ class Explanation:
     rim_particles: int
     rim_molten_fraction: float
     rim_mean_temperature_K: float
+    rim_max_temperature_K: float  # the hottest particle of the hole's wall
     rim_von_mises_MPa: float  # mean
     spring_back_mm: float
     inward_speed_m_s: float  # mean over the rim, positive inwards
@@ -101,6 +102,7 @@ def explain(run_dir: str | Path) -> Explanation:
         smallest_throat_at_us=float(t[k]) if rows.size else math.nan,
         rim_particles=int(rim.size), rim_molten_fraction=float(np.mean(molten)),
         rim_mean_temperature_K=float(np.mean(state.T[rim])),
+        rim_max_temperature_K=float(np.max(state.T[rim])) if rim.size else math.nan,
         rim_von_mises_MPa=float(np.mean(vm)) * 1e-6, spring_back_mm=spring * 1e3,
         inward_speed_m_s=float(np.mean(inward)),
         plate_mass_lost_mg=float(result.get("plate_mass_lost_mg", math.nan)),

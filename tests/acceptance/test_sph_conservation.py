@@ -10,7 +10,8 @@ from sph_impact import paper_test_case, run_case
 def test_test1_perforation_conserves_energy_at_coarse_resolution(tmp_path) -> None:
     """Paper test 1 (1.93 km/s, 2 mm, Table 7, rigid sphere) at 0.25 mm: energy within 1 %.
     A 6 mm plate: v_out is the same as on 12 or 16 mm to 1e-6 (docs/sph.md, Plate size)."""
-    case = paper_test_case(1.93, 2.0, 1.5, spacing_mm=0.25, plate_mm=6.0)
+    # to 6.44 us, 3 (t + d) / v + 1: the projectile clear of the plate (not the long run)
+    case = paper_test_case(1.93, 2.0, 1.5, spacing_mm=0.25, plate_mm=6.0, end_us=6.44)
     result = run_case(case, tmp_path, progress=False)
     assert result["perforated"]
     en = result["energy"]

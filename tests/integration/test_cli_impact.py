@@ -72,6 +72,8 @@ def test_explain_names_the_state_of_the_hole_from_the_run(tmp_path) -> None:
     run_cli("impact", "--test", "1", "--spacing-mm", "0.8", "--end-us", "4", "--quiet",
             "--out", run)
     result = json.loads((run / "result.json").read_text())
+    for face in ("entry", "exit"):  # a melt zone is the face's hole and the melt around it
+        assert result[f"{face}_melt_zone_diameter_mm"] >= result[f"hole_diameter_{face}_mm"]
     with Image.open(run / "section.gif") as gif:  # the five frames, animated
         assert gif.n_frames == len(list(run.glob("section_*.png"))) == 5
     out = run_cli("impact", "--explain", run)

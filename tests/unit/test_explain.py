@@ -6,7 +6,8 @@ from sph_impact.explain import Explanation, with_causes
 
 OPEN = Explanation(healed=False, throat_radius_mm=0.8, smallest_throat_mm=0.3,
                    smallest_throat_at_us=40.0, rim_particles=200, rim_molten_fraction=0.0,
-                   rim_mean_temperature_K=320.0, rim_von_mises_MPa=20.0, spring_back_mm=0.3,
+                   rim_mean_temperature_K=320.0, rim_max_temperature_K=400.0,
+                   rim_von_mises_MPa=20.0, spring_back_mm=0.3,
                    inward_speed_m_s=12.0, plate_mass_lost_mg=3.0, plug_mass_mg=4.0, causes=())
 
 
