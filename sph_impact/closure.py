@@ -61,16 +61,21 @@ class Closure:
         return not self.open_path
 
 
-def held_by_plate(x: np.ndarray, dx: float, anchored: np.ndarray) -> np.ndarray:
-    """Mask of the particles x (n, 3) that belong to a piece (particles closer than LINK dx)
-    holding at least one ``anchored`` particle: the plate's clamped edges, or the column's
-    side (:func:`side_band`)."""
+def pieces(x: np.ndarray, dx: float) -> np.ndarray:
+    """The piece (connected component of particles closer than LINK dx) of each particle."""
     n = x.shape[0]
-    if n == 0:
-        return np.zeros(0, bool)
     pairs = cKDTree(x).query_pairs(LINK * dx, output_type="ndarray")
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    _, piece = connected_components(graph, directed=False)
+    return connected_components(graph, directed=False)[1]
+
+
+def held_by_plate(x: np.ndarray, dx: float, anchored: np.ndarray) -> np.ndarray:
+    """Mask of the particles x (n, 3) that belong to a piece (:func:`pieces`) holding at
+    least one ``anchored`` particle: the plate's clamped edges, or the column's side
+    (:func:`side_band`)."""
+    if x.shape[0] == 0:
+        return np.zeros(0, bool)
+    piece = pieces(x, dx)
     return np.isin(piece, np.unique(piece[anchored]))
 
 

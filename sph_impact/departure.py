@@ -27,9 +27,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
 from sph_impact import closure
 from sph_impact.kernels import SUPPORT
@@ -45,13 +42,6 @@ class Departure:
     particles: int
     mass_kg: float
     sphere: bool
-
-
-def _pieces(x: np.ndarray, link: float) -> np.ndarray:
-    n = x.shape[0]
-    pairs = cKDTree(x).query_pairs(link, output_type="ndarray")
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    return connected_components(graph, directed=False)[1]
 
 
 def departed(state: State, plate: int, plate_center_xy: tuple[float, float],
@@ -73,7 +63,7 @@ def departed(state: State, plate: int, plate_center_xy: tuple[float, float],
     clear = GAP * SUPPORT * state.h
     free = np.flatnonzero(~held)
     if free.size:
-        piece = _pieces(state.x[free], closure.LINK * state.dx)
+        piece = closure.pieces(state.x[free], state.dx)
         order = np.argsort(piece, kind="stable")
         starts = np.flatnonzero(np.diff(piece[order], prepend=-1))
         for members in np.split(free[order], starts[1:]):
