@@ -30,7 +30,8 @@ from material import layout
 from material.elasticity import youngs_modulus
 from material.fileio import InputError
 from sph_impact import closure
-from sph_impact.state import State, from_arrays, velocity_at_step
+from sph_impact.run import CLOSURE, load_checkpoint
+from sph_impact.state import State, velocity_at_step
 
 RIM_SPACINGS = 2.0
 STALLED_M_S = 1.0  # a rim moving inwards slower than this has stopped closing the hole
@@ -58,9 +59,8 @@ class Explanation:
 def _load(run_dir: Path) -> tuple[State, dict, np.ndarray]:
     try:
         result = json.loads((run_dir / "result.json").read_text())
-        with np.load(run_dir / "checkpoint.npz") as f:
-            state = from_arrays({k: f[k] for k in f.files})
-            rows = np.array(f["closure"])
+        state, meta = load_checkpoint(run_dir / "checkpoint.npz")
+        rows = np.array(meta["closure"], float).reshape(-1, len(CLOSURE))
     except (OSError, KeyError, ValueError) as exc:
         raise InputError(f"{run_dir}: expected a finished impact run (result.json, "
                          f"checkpoint.npz with its closure history): {exc}") from None

@@ -132,7 +132,10 @@ def animate_gif(path: Path, frames: list[Path], frame_s: float = 0.5) -> None:
     """The PNG frames as one animated GIF (Pillow, matplotlib's own image library)."""
     from PIL import Image
 
-    images = [Image.open(f).convert("RGB") for f in frames]
+    images = []
+    for frame in frames:
+        with Image.open(frame) as image:  # closed here: convert() has read the pixels
+            images.append(image.convert("RGB"))
     buf = io.BytesIO()
     images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
                    duration=int(1000 * frame_s), loop=0)

@@ -109,7 +109,8 @@ def _save(path: Path, state: State, meta: dict) -> None:
     output.atomic_write_bytes(path, buf.getvalue())
 
 
-def _load(path: Path) -> tuple[State, dict]:
+def load_checkpoint(path: Path) -> tuple[State, dict]:
+    """A checkpoint's state and its run record (history, closure history, stop, accounts)."""
     with np.load(path) as f:
         arrays = {k: f[k] for k in f.files}
     meta = {"history": [list(r) for r in arrays["history"]], "e0": float(arrays["meta"][0]),
@@ -142,7 +143,7 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
     ckpt = out_dir / "checkpoint.npz"
     fp = fingerprint(case)
     if resume and ckpt.exists():
-        state, meta = _load(ckpt)
+        state, meta = load_checkpoint(ckpt)
         if meta["fingerprint"] != fp:
             raise InputError(f"checkpoint is of another case than {case.source}",
                              file=str(ckpt))

@@ -10,8 +10,7 @@ import pytest
 
 from sph_impact import closure
 from sph_impact.case import paper_test_case
-from sph_impact.run import CLOSURE, run_case
-from sph_impact.state import from_arrays
+from sph_impact.run import CLOSURE, load_checkpoint, run_case
 
 SPACING_MM = 0.5
 END_US = 40.0
@@ -23,10 +22,8 @@ def _run(tmp_path, departure_every_us: float):
                              settle_window_us=0.0)  # the whole window, both ways
     out = tmp_path / f"departure_{departure_every_us:g}"
     result = run_case(dataclasses.replace(BASE, numerics=nc), out, progress=False)
-    with np.load(out / "checkpoint.npz") as f:
-        state = from_arrays({k: f[k] for k in f.files})
-        rows = f["closure"]
-    return result, state, rows
+    state, meta = load_checkpoint(out / "checkpoint.npz")
+    return result, state, np.array(meta["closure"])
 
 
 def _held_plate(state):

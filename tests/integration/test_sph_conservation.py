@@ -193,9 +193,9 @@ def test_collision_conserves_momentum_and_energy(tmp_path) -> None:
     # measured 0.08 % (0.06 % at half the time step); a viscous force lagging by half a step
     # gave 0.9 %, a missing heat term is several %
     assert abs(en["balance_error_percent"]) < 0.3
-    from sph_impact.run import _load
+    from sph_impact.run import load_checkpoint
 
-    st, _ = _load(tmp_path / "checkpoint.npz")
+    st, _ = load_checkpoint(tmp_path / "checkpoint.npz")
     p = np.sum(st.m[:, None] * velocity_at_step(st), axis=0)
     p_scale = np.sum(st.m) * 150.0
     assert np.all(np.abs(p) < 1e-10 * p_scale)  # symmetric start: zero momentum stays zero
