@@ -3,16 +3,22 @@
 Every dataset written here says SYNTHETIC in its manifest comment, with the parameter set,
 extensions, thermal mode, noise and seed that made it, so it can be regenerated exactly.
 
-Noise model: multiplicative Gaussian, stress * (1 + noise * N(0, 1)) per point, independent
-between points, drawn from numpy's default_rng(seed).
+Noise model (calibration/noise.py's, which the diagnosis estimates): stress + sigma * u with
+sigma = sqrt(floor^2 + (noise * stress)^2) and u Gaussian with unit variance, independent
+between points (the default), or correlated: ``ar1`` (u_i = rho u_(i-1) + sqrt(1 - rho^2) w_i)
+or ``ma`` (the sum of L consecutive white draws over sqrt(L), L = round(1 / (1 - rho)) >= 2,
+whose lag-1 correlation (L - 1) / L is what the dataset's comment reports), drawn from
+numpy's default_rng(seed). Without a floor it is stress * (1 + noise * u), the same draws.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from scipy.signal import lfilter
 
 from calibration.data.conditions import Condition
 from calibration.data.tensile import TensileCurve, write_tensile_dataset
@@ -20,6 +26,51 @@ from material.fileio import InputError
 from material.params import Material
 from material.point import strain_path, uniaxial_curve
 from material.units import KELVIN
+
+NOISE_PROCESSES = ("ar1", "ma")
+
+
+def ma_window(correlation: float) -> int:
+    """Length of the moving-average window whose lag-1 correlation is nearest ``correlation``."""
+    return max(2, round(1.0 / (1.0 - correlation)))
+
+
+def noise_draws(rng: np.random.Generator, n: int, correlation: float = 0.0,
+                process: str = "ar1") -> np.ndarray:
+    """n unit-variance Gaussian draws, white or correlated (module docstring)."""
+    if correlation == 0.0:
+        return rng.standard_normal(n)
+    if process == "ar1":
+        w = rng.standard_normal(n)
+        # u_0 = w_0 (the stationary start: unit variance from the first point on), then the
+        # recursion, with u_0 as the filter's initial state
+        rest = lfilter([math.sqrt(1.0 - correlation**2)], [1.0, -correlation], w[1:],
+                       zi=[correlation * w[0]])[0]
+        return np.concatenate([w[:1], rest])
+    window = ma_window(correlation)
+    w = rng.standard_normal(n + window - 1)
+    return np.convolve(w, np.ones(window), mode="valid") / math.sqrt(window)
+
+
+def check_noise(noise: float, floor_MPa: float, correlation: float, process: str) -> None:
+    if not 0 <= noise < 0.5:
+        raise InputError(f"--noise: expected a fraction in [0, 0.5), got {noise}")
+    if not floor_MPa >= 0:
+        raise InputError(f"--noise-floor-mpa: expected >= 0, got {floor_MPa}")
+    if not 0 <= correlation < 1:
+        raise InputError(f"--noise-correlation: expected in [0, 1), got {correlation}")
+    if process not in NOISE_PROCESSES:
+        raise InputError(f"--noise-process: expected one of {', '.join(NOISE_PROCESSES)}, "
+                         f"got {process!r}")
+
+
+def add_noise(stress_MPa: np.ndarray, rng: np.random.Generator, noise: float,
+              floor_MPa: float = 0.0, correlation: float = 0.0, process: str = "ar1"
+              ) -> np.ndarray:
+    u = noise_draws(rng, stress_MPa.size, correlation, process)
+    if floor_MPa == 0.0:
+        return stress_MPa * (1.0 + noise * u)
+    return stress_MPa + np.hypot(floor_MPa, noise * stress_MPa) * u
 
 
 def _fe_results(material: Material, conditions: Sequence[Condition], thermal: str,
@@ -62,14 +113,17 @@ def synthesize(
     mesh: str = "default",
     runner=None,
     notes: list[str] | None = None,
+    noise_floor_MPa: float = 0.0,
+    noise_correlation: float = 0.0,
+    noise_process: str = "ar1",
 ) -> list[TensileCurve]:
     """Curves for each condition, with noise: ``model="point"`` gives the material-point
     model's true curves (measure = true), ``model="fe"`` the FE dog-bone's engineering curves
-    (measure = engineering; on ``runner``, a ForwardRunner, when given)."""
+    (measure = engineering; on ``runner``, a ForwardRunner, when given). noise: the relative
+    part; noise_floor_MPa, noise_correlation, noise_process: module docstring."""
     if isinstance(n_points, bool) or not isinstance(n_points, int | np.integer) or n_points < 1:
         raise InputError(f"--points: expected an integer >= 1, got {n_points}")
-    if not 0 <= noise < 0.5:
-        raise InputError(f"--noise: expected a fraction in [0, 0.5), got {noise}")
+    check_noise(noise, noise_floor_MPa, noise_correlation, noise_process)
     if model not in ("point", "fe"):
         raise InputError(f"--model: expected 'point' or 'fe', got {model!r}")
     rng = np.random.default_rng(seed)
@@ -81,7 +135,8 @@ def synthesize(
             if not fe[k]["completed"] and notes is not None:
                 notes.append(f"{cond.curve_id} ends at engineering strain {strain[-1]:.4g}: "
                              f"{fe[k]['message']}")
-            stress = stress * (1.0 + noise * rng.standard_normal(stress.size))
+            stress = add_noise(stress, rng, noise, noise_floor_MPa, noise_correlation,
+                               noise_process)
             curves.append(TensileCurve(
                 curve_id=cond.curve_id, temperature_C=cond.temperature_C,
                 strain_rate_per_s=cond.strain_rate_per_s,
@@ -93,8 +148,8 @@ def synthesize(
         res = uniaxial_curve(material, cond.temperature_C + KELVIN, cond.strain_rate_per_s,
                              path, thermal)
         keep = slice(None, None, steps_per_point)
-        stress = res.stress_Pa[keep] / 1e6
-        stress = stress * (1.0 + noise * rng.standard_normal(stress.size))
+        stress = add_noise(res.stress_Pa[keep] / 1e6, rng, noise, noise_floor_MPa,
+                           noise_correlation, noise_process)
         history = res.temperature_K[keep] - KELVIN if record_temperature else None
         curves.append(TensileCurve(
             curve_id=cond.curve_id, temperature_C=cond.temperature_C,
@@ -105,14 +160,31 @@ def synthesize(
     return curves
 
 
+def describe_noise(noise: float, floor_MPa: float = 0.0, correlation: float = 0.0,
+                   process: str = "ar1") -> str:
+    """The noise as the manifest's comment states it."""
+    out = f"noise={noise:g}"
+    if floor_MPa:
+        out += f" noise_floor_MPa={floor_MPa:g}"
+    if correlation:
+        lag1 = correlation if process == "ar1" else 1.0 - 1.0 / ma_window(correlation)
+        out += f" noise_process={process} noise_lag1={lag1:.3g}"
+        if process == "ma":
+            out += f" ma_window={ma_window(correlation)}"
+    return out
+
+
 def describe(material: Material, thermal: str, noise: float, seed: int,
-             model: str = "point", mesh: str = "default") -> str:
+             model: str = "point", mesh: str = "default", noise_floor_MPa: float = 0.0,
+             noise_correlation: float = 0.0, noise_process: str = "ar1") -> str:
     ext = ";".join(f"{k}({','.join(f'{c}={v:g}' for c, v in v.items())})"
                    for k, v in material.extensions.items()) or "none"
     source = ("material-point model, data-format §2" if model == "point"
               else f"FE half dog-bone model, mesh {mesh}")
     return (f"SYNTHETIC data made by 'ionoheal synth' ({source}): params={material.name} "
-            f"extensions={ext} thermal={thermal} noise={noise:g} seed={seed}")
+            f"extensions={ext} thermal={thermal} "
+            f"{describe_noise(noise, noise_floor_MPa, noise_correlation, noise_process)} "
+            f"seed={seed}")
 
 
 def write_synthetic(out: Path, material: Material, conditions: Sequence[Condition],
@@ -120,7 +192,8 @@ def write_synthetic(out: Path, material: Material, conditions: Sequence[Conditio
     notes: list[str] = []
     curves = synthesize(material, conditions, thermal, noise, seed, notes=notes, **kwargs)
     label = describe(material, thermal, noise, seed, kwargs.get("model", "point"),
-                     kwargs.get("mesh", "default"))
+                     kwargs.get("mesh", "default"), kwargs.get("noise_floor_MPa", 0.0),
+                     kwargs.get("noise_correlation", 0.0), kwargs.get("noise_process", "ar1"))
     for line in notes:
         print(f"ionoheal synth: note: {line}")
     return write_tensile_dataset(out, curves, "\n".join([label, *notes]))

@@ -55,6 +55,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--thermal", choices=THERMAL_MODES[:2], default="isothermal",
                    help="thermal model of the synthetic test (FE: use adiabatic for the paper's)")
     p.add_argument("--noise", type=float, default=0.01, help="relative stress noise (0.01 = 1 %%)")
+    p.add_argument("--noise-floor-mpa", type=float, default=0.0,
+                   help="constant noise floor [MPa] beside the relative part (a load cell's)")
+    p.add_argument("--noise-correlation", type=float, default=0.0,
+                   help="lag-1 correlation of the noise from point to point (0: independent)")
+    p.add_argument("--noise-process", choices=("ar1", "ma"), default="ar1",
+                   help="correlated noise as AR(1) or as a moving average")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--points", type=int, default=200)
     p.add_argument("--max-strain", type=float, default=None)

@@ -70,6 +70,21 @@ def test_synth_without_noise_is_the_point_curve_and_seeds_reproduce(tmp_path, ta
     assert 0.005 < rel.std() < 0.015  # 1 % noise, 50 points
 
 
+def test_synth_with_floor_and_correlated_noise_says_so_and_has_them(tmp_path) -> None:
+    data = tmp_path / "syn"
+    run_cli("synth", "--params", "table7", "--conditions", "stage1", "--noise", "0.01",
+            "--noise-floor-mpa", "0.05", "--noise-correlation", "0.7", "--noise-process",
+            "ma", "--points", "400", "--seed", "3", "--out", str(data))
+    manifest = (data / "manifest.csv").read_text()
+    # a window of round(1 / 0.3) = 3 draws: lag-1 correlation 2/3
+    assert "noise=0.01 noise_floor_MPa=0.05 noise_process=ma noise_lag1=0.667" in manifest
+    assert "ma_window=3" in manifest
+    from calibration.data.tensile import read_tensile_dataset  # noqa: PLC0415
+    from calibration.noise import of_curve  # noqa: PLC0415
+    est = [of_curve(c) for c in read_tensile_dataset(data).curves]
+    assert all(e.correlated for e in est), [e.rho for e in est]
+
+
 def test_synth_api_writes_a_readable_dataset(tmp_path, table7) -> None:
     out = write_synthetic(tmp_path / "d", table7, [condition(23, 10), condition(60, 500)],
                           "adiabatic", 0.0, 1, n_points=20, record_temperature=True)
@@ -89,6 +104,10 @@ def test_synth_api_writes_a_readable_dataset(tmp_path, table7) -> None:
     (["check", "no/such/dir"], "no/such/dir"),
     (["synth", "--conditions", "nowhere.csv", "--out", "o"], "nowhere.csv: expected a condition"),
     (["synth", "--noise", "0.9", "--out", "o"], "--noise: expected a fraction"),
+    (["synth", "--noise-correlation", "1.2", "--out", "o"],
+     "--noise-correlation: expected in [0, 1), got 1.2"),
+    (["synth", "--noise-floor-mpa", "-0.1", "--out", "o"],
+     "--noise-floor-mpa: expected >= 0, got -0.1"),
     # these three ran before to a one-point curve, a curve at -300 °C, an empty dataset
     (["point", "--steps", "0", "--out", "x.csv"], "steps: expected an integer >= 1, got 0"),
     (["point", "--temperature-C", "-300", "--out", "x.csv"],

@@ -1,0 +1,193 @@
+"""The noise of a tensile curve, estimated from the data alone.
+
+Model (per curve): a constant floor (load-cell and extensometer resolution) plus a part
+proportional to the stress, correlated from point to point as a first-order autoregressive
+process (filtered or resampled data):
+
+    e_i = sigma_i u_i,   sigma_i^2 = floor^2 + (relative * stress_i)^2,
+    u_i = rho u_(i-1) + sqrt(1 - rho^2) w_i,   w white with unit variance.
+
+Estimation: second differences at lag h, d_i = y_(i-h) - 2 y_i + y_(i+h), cancel a smooth
+curve and keep the noise. Their variance is, for independent noise,
+s_-^2 + 4 s^2 + s_+^2 (s = sigma_i, s_-+ = sigma_(i-+h)), and for AR(1) noise that times
+(6 - 8 rho^h + 2 rho^(2h)) / 6 where sigma changes slowly. The Gaussian likelihood of the
+lag-1 differences gives the shape (floor against relative part: the spread of stress along
+the curve tells them apart); the variance of the differences at each lag of LAGS over the
+shape's white prediction, about its median and trimmed, gives rho and the level by least
+squares in logarithms (white noise has the same variance at every lag, correlated noise less
+at short lags). Points whose difference is more than TRIM_SD
+of its predicted spread (the yield kink, a yield drop) are left out and the fit repeated. A
+lag longer than ALWAYS_LAGS is used only while it spans at most MAX_LAG_STRAIN of strain,
+where a hardening curve's own curvature stays well below 1 % noise, and every lag only with
+at least MIN_DIFFERENCES differences.
+
+Whitening: z_i = e_i / sigma_i is then AR(1) with unit variance, and
+
+    w_0 = z_0,   w_i = (z_i - rho z_(i-1)) / sqrt(1 - rho^2)
+
+is white with unit variance: the sum of squares of whitened residuals is a chi-square with
+one degree of freedom per point, what a likelihood ratio, an information criterion or a
+cell test assumes (docs/diagnose.md, "Noise model"; the diagnosis does not use this model).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize, minimize_scalar
+
+from calibration.data.tensile import TensileCurve
+from material.fileio import InputError
+
+LAGS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
+MAX_LAG_STRAIN = 0.02
+ALWAYS_LAGS = 3  # lags up to this are used whatever their span
+MIN_DIFFERENCES = 8
+TRIM_SD = 4.0
+TRIM_PASSES = 3
+RHO_BOUNDS = (-0.5, 0.98)
+# The first elastic points of a curve are weighted as if their stress were at least this
+# fraction of the curve's peak (relative part only): a curve starts at zero stress, where a
+# pure relative model would give them unbounded weight.
+MIN_SIGMA_OF_PEAK = 0.1
+MIN_RELATIVE = 1e-6  # noise-free data still get finite weights
+# Correlation at or above this lag-1 value counts as found (NoiseModel.correlated)
+CORRELATION_REPORTED = 0.2
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """One curve's noise: floor [MPa], relative part, lag-1 correlation, and the peak stress
+    [MPa] the weights are bounded by."""
+
+    floor_MPa: float  # noqa: N815
+    relative: float
+    rho: float
+    peak_MPa: float  # noqa: N815
+    points_used: int = 0
+
+    def sigma_MPa(self, stress_MPa: np.ndarray) -> np.ndarray:
+        """Standard deviation of the noise at each stress [MPa]."""
+        y = np.abs(np.asarray(stress_MPa, float))
+        sigma = np.hypot(self.floor_MPa, self.relative * y)
+        return np.maximum(sigma, self.relative * MIN_SIGMA_OF_PEAK * self.peak_MPa)
+
+    def whiten(self, z: np.ndarray) -> np.ndarray:
+        """Standardized residuals along the curve (in its point order), whitened."""
+        z = np.asarray(z, float)
+        if self.rho == 0.0 or z.size < 2:
+            return z
+        w = np.empty_like(z)
+        w[0] = z[0]
+        w[1:] = (z[1:] - self.rho * z[:-1]) / math.sqrt(1.0 - self.rho**2)
+        return w
+
+    @property
+    def correlated(self) -> bool:
+        return self.rho >= CORRELATION_REPORTED
+
+    def as_dict(self) -> dict[str, float]:
+        return {"floor_MPa": float(f"{self.floor_MPa:.4g}"),
+                "relative": float(f"{self.relative:.4g}"), "rho": round(self.rho, 3),
+                "points_used": self.points_used}
+
+
+def _lags(strain: np.ndarray, n: int) -> list[int]:
+    step = float(np.median(np.abs(np.diff(strain)))) if n > 1 else 0.0
+    # lags up to ALWAYS_LAGS always (two or more lags tell the correlation from the level;
+    # a curve of 50 points needs three), longer ones while they span at most MAX_LAG_STRAIN
+    # (1e-9: 2 * 0.02 is 0.04 and must count as within)
+    return [h for h in LAGS if n - 2 * h >= MIN_DIFFERENCES
+            and (h <= ALWAYS_LAGS or h * step <= MAX_LAG_STRAIN + 1e-9)]
+
+
+def _differences(y: np.ndarray, lags: list[int]) -> list[tuple[int, np.ndarray, slice]]:
+    """(lag, second differences, slice of their centre points) per lag."""
+    n = y.size
+    return [(h, y[:n - 2 * h] - 2.0 * y[h:n - h] + y[2 * h:], slice(h, n - h)) for h in lags]
+
+
+def _white_variances(floor2: float, rel2: float, y2: np.ndarray, h: int) -> np.ndarray:
+    """Variance of the lag-h second differences of independent noise of the given shape."""
+    v = floor2 + rel2 * y2
+    n = y2.size
+    return v[:n - 2 * h] + 4.0 * v[h:n - h] + v[2 * h:]
+
+
+def _shape(y: np.ndarray, d1: np.ndarray, rel0: float, peak: float) -> tuple[float, float, int]:
+    """floor^2, relative^2 of the lag-1 differences as if the noise were independent
+    (Gaussian likelihood, points beyond TRIM_SD left out, repeated), and the points kept."""
+    y2 = y * y
+    keep = np.ones(d1.size, bool)
+    theta = np.array([math.log((0.1 * rel0 * peak) ** 2), math.log(rel0**2)])
+    bounds = [(math.log((1e-9 * peak) ** 2), math.log(peak**2)),
+              (math.log(MIN_RELATIVE**2), 0.0)]
+
+    def cost(th: np.ndarray) -> float:
+        v = _white_variances(math.exp(th[0]), math.exp(th[1]), y2, 1)
+        return 0.5 * float(np.sum((np.log(v) + d1 * d1 / v)[keep]))
+
+    for _ in range(TRIM_PASSES + 1):
+        theta = minimize(cost, theta, method="L-BFGS-B", bounds=bounds).x
+        v = _white_variances(math.exp(theta[0]), math.exp(theta[1]), y2, 1)
+        new = d1 * d1 <= TRIM_SD**2 * v
+        if np.array_equal(new, keep):
+            break
+        keep = new
+    return math.exp(theta[0]), math.exp(theta[1]), int(keep.sum())
+
+
+def _lag_factor(rho: float, h: int) -> float:
+    """Variance of lag-h second differences of unit AR(1) noise over that of white noise."""
+    return (6.0 - 8.0 * rho**h + 2.0 * rho ** (2 * h)) / 6.0
+
+
+def of_curve(curve: TensileCurve) -> NoiseModel:
+    """:func:`estimate` on a curve of a dataset; a curve too short names its file."""
+    try:
+        return estimate(curve.stress_MPa, curve.strain)
+    except InputError as err:
+        raise InputError(f"curve {curve.curve_id}: {err.detail}", file=curve.file) from None
+
+
+def estimate(stress_MPa: np.ndarray, strain: np.ndarray) -> NoiseModel:
+    """The noise model of one curve from its stresses and strains (module docstring)."""
+    y = np.asarray(stress_MPa, float)
+    strain = np.asarray(strain, float)
+    peak = float(np.abs(y).max()) if y.size else 0.0
+    lags = _lags(strain, y.size)
+    if len(lags) < 2 or peak == 0.0:
+        raise InputError(f"noise: a curve needs at least {2 * 2 + MIN_DIFFERENCES} points "
+                         f"and a non-zero stress to estimate its noise, got {y.size}")
+    parts = _differences(y, lags)
+    # start: the relative part from the median absolute lag-1 difference (white noise)
+    scale = np.maximum(np.abs(y), MIN_SIGMA_OF_PEAK * peak)
+    d1 = parts[0][1] / scale[parts[0][2]]
+    rel0 = max(1.4826 * float(np.median(np.abs(d1 - np.median(d1)))) / math.sqrt(6.0),
+               MIN_RELATIVE)
+    floor2, rel2, kept = _shape(y, parts[0][1], rel0, peak)
+    # each lag's variance over the white prediction of that shape, robustly: about the
+    # median (the hardening's own curvature shifts the differences a little), without the
+    # differences beyond TRIM_SD robust standard deviations (the yield kink spoils a few)
+    y2 = y * y
+    ratio = []
+    for h, d, _ in parts:
+        u = d / np.sqrt(_white_variances(floor2, rel2, y2, h))
+        u = u - np.median(u)
+        spread = 1.4826 * float(np.median(np.abs(u)))
+        ratio.append(float(np.mean(u[np.abs(u) <= TRIM_SD * spread] ** 2)))
+    log_ratio = np.log(np.maximum(ratio, 1e-300))
+
+    def misfit(rho: float) -> float:
+        r = log_ratio - np.log([_lag_factor(rho, h) for h, _, _ in parts])
+        return float(np.sum((r - r.mean()) ** 2))
+
+    rho = float(minimize_scalar(misfit, bounds=RHO_BOUNDS, method="bounded").x)
+    level = float(np.exp(np.mean(log_ratio - np.log([_lag_factor(rho, h)
+                                                       for h, _, _ in parts]))))
+    floor = math.sqrt(level * floor2)
+    if floor <= 1e-6 * peak:  # at its lower bound: no floor in the data
+        floor = 0.0
+    return NoiseModel(floor, max(math.sqrt(level * rel2), MIN_RELATIVE), rho, peak, kept)
