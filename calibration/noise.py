@@ -98,7 +98,7 @@ def _lags(strain: np.ndarray, n: int) -> list[int]:
     step = float(np.median(np.abs(np.diff(strain)))) if n > 1 else 0.0
     # lags up to ALWAYS_LAGS always (two or more lags tell the correlation from the level;
     # a curve of 50 points needs three), longer ones while they span at most MAX_LAG_STRAIN
-    # (1e-9: 2 * 0.02 is 0.04 and must count as within)
+    # (1e-9: 4 * 0.005 is 0.02 in floating point only up to round-off, and counts as within)
     return [h for h in LAGS if n - 2 * h >= MIN_DIFFERENCES
             and (h <= ALWAYS_LAGS or h * step <= MAX_LAG_STRAIN + 1e-9)]
 
