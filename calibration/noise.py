@@ -94,6 +94,11 @@ class NoiseModel:
                 "points_used": self.points_used}
 
 
+def _robust_sd(x: np.ndarray) -> float:
+    """Standard deviation of Gaussian values about zero from their median absolute value."""
+    return 1.4826 * float(np.median(np.abs(x)))
+
+
 def _lags(strain: np.ndarray, n: int) -> list[int]:
     step = float(np.median(np.abs(np.diff(strain)))) if n > 1 else 0.0
     # lags up to ALWAYS_LAGS always (two or more lags tell the correlation from the level;
@@ -165,7 +170,7 @@ def estimate(stress_MPa: np.ndarray, strain: np.ndarray) -> NoiseModel:
     # start: the relative part from the median absolute lag-1 difference (white noise)
     scale = np.maximum(np.abs(y), MIN_SIGMA_OF_PEAK * peak)
     d1 = parts[0][1] / scale[parts[0][2]]
-    rel0 = max(1.4826 * float(np.median(np.abs(d1 - np.median(d1)))) / math.sqrt(6.0),
+    rel0 = max(_robust_sd(d1 - np.median(d1)) / math.sqrt(6.0),
                MIN_RELATIVE)
     floor2, rel2, kept = _shape(y, parts[0][1], rel0, peak)
     # each lag's variance over the white prediction of that shape, robustly: about the
@@ -176,7 +181,7 @@ def estimate(stress_MPa: np.ndarray, strain: np.ndarray) -> NoiseModel:
     for h, d, _ in parts:
         u = d / np.sqrt(_white_variances(floor2, rel2, y2, h))
         u = u - np.median(u)
-        spread = 1.4826 * float(np.median(np.abs(u)))
+        spread = _robust_sd(u)
         ratio.append(float(np.mean(u[np.abs(u) <= TRIM_SD * spread] ** 2)))
     log_ratio = np.log(np.maximum(ratio, 1e-300))
 
