@@ -1,5 +1,5 @@
 """Benchmark: how well the noise model whitens SYNTHETIC noise of each kind
-(docs/diagnose.md, "Noise").
+(docs/diagnose.md, "Noise model").
 
     python bench/noise.py [--json] [--seeds 3]
 

@@ -3,7 +3,7 @@
 Every dataset written here says SYNTHETIC in its manifest comment, with the parameter set,
 extensions, thermal mode, noise and seed that made it, so it can be regenerated exactly.
 
-Noise model (calibration/noise.py's, which the diagnosis estimates): stress + sigma * u with
+Noise model (the one calibration/noise.py estimates): stress + sigma * u with
 sigma = sqrt(floor^2 + (noise * stress)^2) and u Gaussian with unit variance, independent
 between points (the default), or correlated: ``ar1`` (u_i = rho u_(i-1) + sqrt(1 - rho^2) w_i)
 or ``ma`` (the sum of L consecutive white draws over sqrt(L), L = round(1 / (1 - rho)) >= 2,
