@@ -1,33 +1,50 @@
 """The noise of a tensile curve, estimated from the data alone.
 
 Model (per curve): a constant floor (load-cell and extensometer resolution) plus a part
-proportional to the stress, correlated from point to point as a first-order autoregressive
-process (filtered or resampled data):
+proportional to the stress, correlated from point to point (filtered or resampled data):
 
     e_i = sigma_i u_i,   sigma_i^2 = floor^2 + (relative * stress_i)^2,
-    u_i = rho u_(i-1) + sqrt(1 - rho^2) w_i,   w white with unit variance.
+
+u stationary with unit variance and one of two correlation shapes:
+
+- ``ar1``: first-order autoregressive, corr(u_i, u_(i+k)) = rho^k (a first-order filter);
+- ``ma``: a moving average over a window of L points, corr = max(0, 1 - k / L) (smoothing
+  over a window, resampling); L = 1 is independent noise.
 
 Estimation: second differences at lag h, d_i = y_(i-h) - 2 y_i + y_(i+h), cancel a smooth
 curve and keep the noise. Their variance is, for independent noise,
-s_-^2 + 4 s^2 + s_+^2 (s = sigma_i, s_-+ = sigma_(i-+h)), and for AR(1) noise that times
-(6 - 8 rho^h + 2 rho^(2h)) / 6 where sigma changes slowly. The Gaussian likelihood of the
-lag-1 differences gives the shape (floor against relative part: the spread of stress along
-the curve tells them apart); the variance of the differences at each lag of LAGS over the
-shape's white prediction, about its median and trimmed, gives rho and the level by least
-squares in logarithms (white noise has the same variance at every lag, correlated noise less
-at short lags). Points whose difference is more than TRIM_SD
-of its predicted spread (the yield kink, a yield drop) are left out and the fit repeated. A
-lag longer than ALWAYS_LAGS is used only while it spans at most MAX_LAG_STRAIN of strain,
-where a hardening curve's own curvature stays well below 1 % noise, and every lag only with
-at least MIN_DIFFERENCES differences.
+s_-^2 + 4 s^2 + s_+^2 (s = sigma_i, s_-+ = sigma_(i-+h)), and for correlated noise that times
+(6 - 8 c_h + 2 c_2h) / 6, c_k the correlation at lag k, where sigma changes slowly. The
+Gaussian likelihood of the lag-1 differences gives the shape (floor against relative part:
+the spread of stress along the curve tells them apart); the variance of the differences at
+each lag of LAGS over the shape's white prediction, about its median and trimmed, gives the
+correlation and the level by least squares in logarithms (white noise has the same variance
+at every lag, correlated noise less at short lags). Points whose difference is more than
+TRIM_SD of its predicted spread (the yield kink, a yield drop) are left out and the fit
+repeated. Every lag needs at least MIN_DIFFERENCES differences.
 
-Whitening: z_i = e_i / sigma_i is then AR(1) with unit variance, and
+Which shape: AR(1) is fitted on the lags up to ALWAYS_LAGS and on longer ones while they
+span at most MAX_LAG_STRAIN of strain, where a hardening curve's own curvature does not
+raise the level. A window replaces it when, on the lags spanning up to SHAPE_LAG_STRAIN (long
+enough to see the plateau past a window of ten points at 200 points per unit strain), the
+best window fits with at most WINDOW_PREFERENCE of the misfit of that AR(1), and only from
+MIN_LAGS_FOR_WINDOW lags on: at fewer lags, or by a smaller margin, sampling scatter picks a
+window on AR(1) data as often as not (bench/noise.py). A window longer than twice the
+longest lag less one is not tried: every lag would fall inside it, where every window (and
+AR(1) near 1) gives the same shape of variance against lag at a different level, so the
+data cannot tell them apart.
+
+Whitening: z_i = e_i / sigma_i has unit variance, and
 
     w_0 = z_0,   w_i = (z_i - rho z_(i-1)) / sqrt(1 - rho^2)
 
-is white with unit variance: the sum of squares of whitened residuals is a chi-square with
-one degree of freedom per point, what a likelihood ratio, an information criterion or a
-cell test assumes (docs/diagnose.md, "Noise model"; the diagnosis does not use this model).
+is white with unit variance for ``ar1`` noise. For ``ma`` noise, rho is the AR(1) of the same
+long-run variance (tau = 1 + 2 sum_k c_k = (1 + rho) / (1 - rho)): the sums of whitened
+residuals over many points, a curve's level and every cell of the structure tests, then have
+the variance of independent noise, while single points are over-corrected (conservative).
+The sum of squares of whitened residuals is a chi-square with one degree of freedom per
+point, what a likelihood ratio, an information criterion or a cell test assumes
+(docs/diagnose.md, "Noise").
 """
 
 from __future__ import annotations
@@ -43,6 +60,10 @@ from material.fileio import InputError
 
 LAGS = (1, 2, 3, 4, 6, 8, 12, 16, 24, 32)
 MAX_LAG_STRAIN = 0.02
+# The correlation's shape (AR(1) or a window) is chosen on lags up to this span: long enough
+# to see the plateau beyond a window of ~10 points at 200 points per unit strain; the AR(1)
+# fit itself stays on MAX_LAG_STRAIN, where the curve's curvature does not raise the level
+SHAPE_LAG_STRAIN = 0.05
 ALWAYS_LAGS = 3  # lags up to this are used whatever their span
 MIN_DIFFERENCES = 8
 TRIM_SD = 4.0
@@ -55,18 +76,26 @@ MIN_SIGMA_OF_PEAK = 0.1
 MIN_RELATIVE = 1e-6  # noise-free data still get finite weights
 # Correlation at or above this lag-1 value counts as found (NoiseModel.correlated)
 CORRELATION_REPORTED = 0.2
+WINDOW_STEP = 0.05  # the moving-average windows tried: 1, 1.05, ... points
+# A window replaces AR(1) only where it fits the lags' variances with at most this fraction
+# of AR(1)'s misfit, and only from this many lags on (module docstring, "Which shape").
+WINDOW_PREFERENCE = 0.25
+MIN_LAGS_FOR_WINDOW = 4
 
 
 @dataclass(frozen=True)
 class NoiseModel:
-    """One curve's noise: floor [MPa], relative part, lag-1 correlation, and the peak stress
-    [MPa] the weights are bounded by."""
+    """One curve's noise: floor [MPa], relative part, the AR(1) coefficient that whitens it,
+    the peak stress [MPa] the weights are bounded by, the lag-1 differences the shape fit
+    kept, and the correlation shape (``ar1``, or ``ma`` with its window in points)."""
 
     floor_MPa: float  # noqa: N815
     relative: float
     rho: float
     peak_MPa: float  # noqa: N815
     points_used: int = 0
+    process: str = "ar1"
+    window: float = 0.0  # moving-average window [points]; 0 for ar1
 
     def sigma_MPa(self, stress_MPa: np.ndarray) -> np.ndarray:
         """Standard deviation of the noise at each stress [MPa]."""
@@ -85,13 +114,19 @@ class NoiseModel:
         return w
 
     @property
-    def correlated(self) -> bool:
-        return self.rho >= CORRELATION_REPORTED
+    def lag1(self) -> float:
+        """Correlation of neighbouring points' noise."""
+        return self.rho if self.process == "ar1" else _window_correlation(self.window, 1)
 
-    def as_dict(self) -> dict[str, float]:
+    @property
+    def correlated(self) -> bool:
+        return self.lag1 >= CORRELATION_REPORTED
+
+    def as_dict(self) -> dict[str, float | int | str]:
         return {"floor_MPa": float(f"{self.floor_MPa:.4g}"),
-                "relative": float(f"{self.relative:.4g}"), "rho": round(self.rho, 3),
-                "points_used": self.points_used}
+                "relative": float(f"{self.relative:.4g}"), "process": self.process,
+                "lag1": round(self.lag1, 3), "window": round(self.window, 2),
+                "rho": round(self.rho, 3), "points_used": self.points_used}
 
 
 def _robust_sd(x: np.ndarray) -> float:
@@ -99,13 +134,13 @@ def _robust_sd(x: np.ndarray) -> float:
     return 1.4826 * float(np.median(np.abs(x)))
 
 
-def _lags(strain: np.ndarray, n: int) -> list[int]:
+def _lags(strain: np.ndarray, n: int, span: float = MAX_LAG_STRAIN) -> list[int]:
     step = float(np.median(np.abs(np.diff(strain)))) if n > 1 else 0.0
     # lags up to ALWAYS_LAGS always (two or more lags tell the correlation from the level;
-    # a curve of 50 points needs three), longer ones while they span at most MAX_LAG_STRAIN
+    # a curve of 50 points needs three), longer ones while they span at most ``span``
     # (1e-9: 4 * 0.005 is 0.02 in floating point only up to round-off, and counts as within)
     return [h for h in LAGS if n - 2 * h >= MIN_DIFFERENCES
-            and (h <= ALWAYS_LAGS or h * step <= MAX_LAG_STRAIN + 1e-9)]
+            and (h <= ALWAYS_LAGS or h * step <= span + 1e-9)]
 
 
 def _differences(y: np.ndarray, lags: list[int]) -> list[tuple[int, np.ndarray, slice]]:
@@ -149,6 +184,28 @@ def _lag_factor(rho: float, h: int) -> float:
     return (6.0 - 8.0 * rho**h + 2.0 * rho ** (2 * h)) / 6.0
 
 
+def _window_correlation(window: float, k: int) -> float:
+    return max(0.0, 1.0 - k / window)
+
+
+def _window_factor(window: float, h: int) -> float:
+    """The same for moving-average noise over ``window`` points."""
+    return (6.0 - 8.0 * _window_correlation(window, h)
+            + 2.0 * _window_correlation(window, 2 * h)) / 6.0
+
+
+def _window_rho(window: float) -> float:
+    """The AR(1) coefficient of the same long-run variance as a moving average."""
+    tau = 1.0 + 2.0 * sum(_window_correlation(window, k) for k in range(1, math.ceil(window)))
+    return (tau - 1.0) / (tau + 1.0)
+
+
+def _level_fit(log_ratio: np.ndarray, factors: np.ndarray) -> tuple[float, float]:
+    """Misfit and level of one correlation shape (its factor at each lag), in logarithms."""
+    r = log_ratio - np.log(factors)
+    return float(np.sum((r - r.mean()) ** 2)), float(np.exp(r.mean()))
+
+
 def of_curve(curve: TensileCurve) -> NoiseModel:
     """:func:`estimate` on a curve of a dataset; a curve too short names its file."""
     try:
@@ -162,7 +219,8 @@ def estimate(stress_MPa: np.ndarray, strain: np.ndarray) -> NoiseModel:
     y = np.asarray(stress_MPa, float)
     strain = np.asarray(strain, float)
     peak = float(np.abs(y).max()) if y.size else 0.0
-    lags = _lags(strain, y.size)
+    lags = _lags(strain, y.size, SHAPE_LAG_STRAIN)
+    short = len(_lags(strain, y.size))  # the first `short` lags are AR(1)'s
     if len(lags) < 2 or peak == 0.0:
         raise InputError(f"noise: a curve needs at least {2 * 2 + MIN_DIFFERENCES} points "
                          f"and a non-zero stress to estimate its noise, got {y.size}")
@@ -184,15 +242,29 @@ def estimate(stress_MPa: np.ndarray, strain: np.ndarray) -> NoiseModel:
         spread = _robust_sd(u)
         ratio.append(float(np.mean(u[np.abs(u) <= TRIM_SD * spread] ** 2)))
     log_ratio = np.log(np.maximum(ratio, 1e-300))
+    lag_list = [h for h, _, _ in parts]
 
-    def misfit(rho: float) -> float:
-        r = log_ratio - np.log([_lag_factor(rho, h) for h, _, _ in parts])
-        return float(np.sum((r - r.mean()) ** 2))
+    def ar1_misfit(rho: float) -> float:
+        return _level_fit(log_ratio[:short],
+                          np.array([_lag_factor(rho, h) for h in lag_list[:short]]))[0]
 
-    rho = float(minimize_scalar(misfit, bounds=RHO_BOUNDS, method="bounded").x)
-    level = float(np.exp(np.mean(log_ratio - np.log([_lag_factor(rho, h)
-                                                       for h, _, _ in parts]))))
+    rho = float(minimize_scalar(ar1_misfit, bounds=RHO_BOUNDS, method="bounded").x)
+    _, level = _level_fit(log_ratio[:short],
+                          np.array([_lag_factor(rho, h) for h in lag_list[:short]]))
+    process, window = "ar1", 0.0
+    if len(lag_list) >= MIN_LAGS_FOR_WINDOW:
+        # that AR(1) against every window on all the lags; windows on a grid: the misfit is
+        # only piecewise smooth in the window (a kink where a lag or twice a lag crosses it)
+        ar1_all = _level_fit(log_ratio, np.array([_lag_factor(rho, h) for h in lag_list]))[0]
+        cost, window_level, best_window = min(
+            (*_level_fit(log_ratio, np.array([_window_factor(w, h) for h in lag_list])),
+             float(w))
+            for w in np.arange(1.0 + WINDOW_STEP, 2 * max(lag_list) - 1 + 1e-9, WINDOW_STEP))
+        if cost < WINDOW_PREFERENCE * ar1_all:
+            process, window, level = "ma", best_window, window_level
+            rho = _window_rho(window)
     floor = math.sqrt(level * floor2)
     if floor <= 1e-6 * peak:  # at its lower bound: no floor in the data
         floor = 0.0
-    return NoiseModel(floor, max(math.sqrt(level * rel2), MIN_RELATIVE), rho, peak, kept)
+    return NoiseModel(floor, max(math.sqrt(level * rel2), MIN_RELATIVE), rho, peak, kept,
+                      process, window)

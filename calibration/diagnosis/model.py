@@ -51,3 +51,5 @@ class Diagnosis:
     candidates: list[str] = field(default_factory=lambda: sorted(CANDIDATES))
     measure: str = "true"
     fe: dict | None = None  # the FE baseline's fit and check (engineering curves)
+    noise: list = field(default_factory=list)  # calibration.noise.NoiseModel per curve
+    sigma: list[np.ndarray] = field(default_factory=list)  # noise sd per point [MPa]

@@ -2,7 +2,8 @@
 
 All free parameters are fitted to all given curves at once, with the material-point model of
 data-format §2 (:func:`material.point.uniaxial_curve`) as the fitting function, each residual
-divided by the noise of its point (:func:`noise_scale_MPa`), so the sum of squares is a
+divided by the noise of its point and whitened along its curve (calibration/noise.py: floor,
+relative part and correlation estimated from the data), so the sum of squares is a
 chi-square that the diagnosis can test with. Curves are evaluated on parallel threads (the
 Numba kernel releases the GIL).
 
@@ -24,7 +25,8 @@ from scipy.optimize import least_squares
 
 from calibration.data.tensile import TensileCurve
 from calibration.diagnosis.candidates import CANDIDATES, SELF_HEATING, coefficient
-from calibration.fitting import JC_BOUNDS, JC_FREE, jc_bounds, noise_scale_MPa
+from calibration.fitting import JC_BOUNDS, JC_FREE, jc_bounds
+from calibration.noise import NoiseModel, of_curve
 from material.params import Material, jc_values, with_jc_values
 from material.point import MAX_STEP, CurvePath
 from material.units import MPA
@@ -155,7 +157,9 @@ class PointModel:
         self.curves = tuple(curves)
         self.paths = list(paths) if paths is not None else [PointPath.of(c)
                                                              for c in self.curves]
-        self.sigma = [noise_scale_MPa(c) for c in self.curves]
+        self.noise: list[NoiseModel] = [of_curve(c) for c in self.curves]
+        self.sigma = [n.sigma_MPa(c.stress_MPa) for n, c in zip(self.noise, self.curves,
+                                                                 strict=True)]
         self.threads = threads or os.cpu_count() or 1
         self.pool = ThreadPoolExecutor(max_workers=self.threads)
         self.evaluations = 0
@@ -169,8 +173,13 @@ class PointModel:
     def weighted_residuals(self, material: Material, which: Sequence[int],
                            heating: tuple[float, float] | None = None) -> np.ndarray:
         out = self.run(material, which, heating)
-        return np.concatenate([(s - self.curves[i].stress_MPa) / self.sigma[i]
+        return np.concatenate([self.standardized(i, s - self.curves[i].stress_MPa)
                                for i, (s, _) in zip(which, out, strict=True)])
+
+    def standardized(self, i: int, residual_MPa: np.ndarray) -> np.ndarray:
+        """Curve i's residuals over their noise, whitened along the curve: independent
+        with unit variance when the model is right."""
+        return self.noise[i].whiten(residual_MPa / self.sigma[i])
 
     def fit(self, spec: ModelSpec, base: Material, which: Sequence[int] | None = None,
             x0: np.ndarray | None = None, max_nfev: int | None = None,

@@ -19,7 +19,7 @@ from calibration.diagnosis.text import (
     where,
     worst_curves,
 )
-from calibration.fitting import noise_scale_MPa
+from calibration.noise import CORRELATION_REPORTED
 from material.fileio import atomic_write_text
 
 
@@ -61,20 +61,54 @@ def _finding_section(d: Diagnosis, k: int, f: Finding, figure: str) -> str:
         "", f"![{f.effect}]({figure})", ""])
 
 
+def noise_summary(d: Diagnosis) -> dict:
+    """The noise model of every curve, and whether correlated noise was found."""
+    models = d.noise
+    lag1 = [n.lag1 for n in models]
+    return {"model": "sigma^2 = floor^2 + (relative * stress)^2, correlated as AR(1) or a "
+                     "moving average; whitened by AR(1) rho (calibration/noise.py)",
+            "correlated": bool(np.median(lag1) >= CORRELATION_REPORTED),
+            "lag1_median": round(float(np.median(lag1)), 3),
+            "per_curve": [{"curve_id": c.curve_id, **n.as_dict()}
+                          for c, n in zip(d.curves, models, strict=True)]}
+
+
+def _noise_lines(d: Diagnosis) -> list[str]:
+    summary = noise_summary(d)
+    rows = ["| curve | floor [MPa] | relative | shape | lag-1 correlation | whitening rho |",
+            "|---|---|---|---|---|---|"]
+    rows += [f"| {c['curve_id']} | {c['floor_MPa']:.3g} | {c['relative']:.3g} | "
+             + (f"moving average, {c['window']:.2f} points" if c["process"] == "ma"
+                else "AR(1)")
+             + f" | {c['lag1']:.2f} | {c['rho']:.2f} |" for c in summary["per_curve"]]
+    rms = np.sqrt(np.mean(np.concatenate([s**2 for s in d.sigma])))
+    if summary["correlated"]:
+        verdict = (f"**Correlated noise found** (median lag-1 correlation "
+                   f"{summary['lag1_median']:.2f}, at or above {CORRELATION_REPORTED:g}): "
+                   "the residuals are whitened along each curve before every fit and test, "
+                   "so the data count as fewer independent points.")
+    else:
+        verdict = (f"No correlated noise found (median lag-1 correlation "
+                   f"{summary['lag1_median']:.2f}, below {CORRELATION_REPORTED:g}).")
+    return ["## Noise", "",
+            "Estimated from the data alone, per curve (second differences at several lags; "
+            f"docs/diagnose.md, \"Noise\"): {rms:.4f} MPa rms over all points. {verdict}",
+            "", *rows, ""]
+
+
 def report_markdown(d: Diagnosis, figure_names: list[str], comment: str) -> str:
     base, final = d.baseline, d.extended
-    noise = np.concatenate([noise_scale_MPa(c) for c in d.curves])
     lines = [
         f"# Diagnosis of {d.dataset}", "",
         f"{len(d.curves)} curves; {comment or 'no comment line in the manifest'}.", "",
         "## Baseline: Johnson–Cook fitted to all curves", "",
         f"In-sample RMSE {base.rmse_MPa:.4f} MPa; held-out RMSE {base.heldout_rmse_MPa:.4f} "
-        f"MPa ({len(d.folds)} folds over test conditions); noise estimated from the data: "
-        f"{np.sqrt(np.mean(noise**2)):.4f} MPa rms.", "",
+        f"MPa ({len(d.folds)} folds over test conditions).", "",
         _values_table(base.fit), "",
         "Residual structure of the baseline (standardized residuals; chi-square per cell, "
         "docs/data-formats.md §4 covariates):", "", _structure_table(base), "",
         "![residual structure](residual_structure.png)", "",
+        *_noise_lines(d),
         "## Findings", "",
     ]
     if not d.findings:
@@ -99,7 +133,8 @@ def report_markdown(d: Diagnosis, figure_names: list[str], comment: str) -> str:
              "(calibration/diagnosis/fe_baseline.py)")
     lines += ["## Method", "",
               f"{model}; least squares weighted by each point's "
-              "noise (estimated from second differences of the data); forward selection over "
+              "noise, whitened along each curve (noise estimated from the data, above); "
+              "forward selection over "
               f"the candidates {', '.join(d.candidates)} by likelihood ratio, "
               "BIC and held-out RMSE; `gain` = held-out RMSE of the baseline / held-out RMSE "
               "with the finding's extension. Details: docs/diagnose.md.", "",
@@ -157,6 +192,7 @@ def to_json(d: Diagnosis, provenance: str = "") -> dict:
         "extended": {"model": ext.fit.spec.name, "params": params(ext),
                      "rmse_MPa": ext.rmse_MPa, "heldout_rmse_MPa": ext.heldout_rmse_MPa,
                      "residual_structure": [s.as_dict() for s in ext.structure.values()]},
+        "noise": noise_summary(d),
         "method": {"folds": [[d.curves[i].curve_id for i in f] for f in d.folds],
                    "alpha": ALPHA, "candidates": d.candidates, "measure": d.measure,
                    **({"fe_baseline": d.fe} if d.fe else {})},

@@ -1,7 +1,8 @@
 """Residual structure: is what a model leaves in the data more than noise, and along what?
 
-The residuals are standardized by each point's noise (``point_fit.noise_scale_MPa``), so that
-a correct model leaves white noise of unit variance. For each covariate of data-format §4 the
+The residuals are standardized by each point's noise and whitened along their curve
+(``PointModel.standardized``, calibration/noise.py), so that a correct model leaves white
+noise of unit variance, correlated data included. For each covariate of data-format §4 the
 points are grouped in cells along it and the statistic is
 
     chi2 = sum over cells of n_cell * mean(z in cell)^2,
@@ -17,8 +18,9 @@ leaves slightly less, so the test errs on the side of "no effect"). Cells:
 
 The two strain covariates look at where along a curve the misfit sits (before or after
 yield, at small or large plastic strain); the two test covariates at which curves it sits
-in. Noise that is correlated from point to point (a real extensometer, smoothing) would make
-these tests too eager; the synthetic noise of ``ionoheal synth`` is independent.
+in. Noise correlated from point to point (a real extensometer, filtering, resampling) is
+whitened before the cells are formed; a cell of whitened residuals then has the variance the
+test assumes (docs/diagnose.md, "Noise").
 """
 
 from __future__ import annotations

@@ -124,7 +124,7 @@ class Diagnoser:
         model = [s for s, _ in out]
         eps_p = [e for _, e in out]
         res = [m - c.stress_MPa for m, c in zip(model, self.curves, strict=True)]
-        z = [r / s for r, s in zip(res, self.model.sigma, strict=True)]
+        z = [self.model.standardized(i, r) for i, r in enumerate(res)]
         ev = Evaluated(fit, rms(res), [rms([r]) for r in res], model_MPa=model,
                        eps_p=eps_p, structure=structure(self.curves, z, eps_p))
         self.log.append({"event": "fit", "model": spec.name, "chi2": round(fit.chi2, 3),
@@ -216,7 +216,7 @@ class Diagnoser:
         return Diagnosis(str(self.dataset.root), self.curves, baseline, current,
                          findings, self.folds, self.log, names,
                          "true" if self.engineering is None else "engineering",
-                         self.fe_summary(current))
+                         self.fe_summary(current), self.model.noise, self.model.sigma)
 
     def fe_summary(self, final: Evaluated) -> dict | None:
         """The FE fit of the baseline, and the FE model's own RMSE at the final model's

@@ -9,11 +9,14 @@ IONOHEAL_DIAGNOSE_SEED (default 2026) and the case's name; set it to explore oth
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 from calibration.data.conditions import CONDITION_SETS
 from calibration.diagnosis.point_fit import ModelSpec, PointModel
+from calibration.diagnosis.report import _noise_lines, noise_summary
 from calibration.diagnosis.residuals import structure
 from calibration.diagnosis.select import condition_folds
 from calibration.fitting import noise_scale_MPa
@@ -32,6 +35,32 @@ def test_noise_scale_recovers_the_synthetic_noise(table7) -> None:
     # 200 points per curve: the MAD estimate scatters by about 8 % (1/sqrt(0.37 * 200))
     assert np.mean(rel) == pytest.approx(0.01, rel=0.05)
     assert max(abs(r / 0.01 - 1) for r in rel) < 0.3
+
+
+@pytest.mark.parametrize("correlation", [0.0, 0.69])
+def test_the_noise_of_each_curve_weights_whitens_and_is_reported(table7, correlation) -> None:
+    """SYNTHETIC 1 % noise with a 0.05 MPa floor, independent or over a 3-point window: the
+    model's weights are its sigma, its standardized residuals whitened by its rho, and the
+    report's "Noise" section says whether correlated noise was found."""
+    curves = synthesize(table7, CONDITION_SETS["diagnose"], noise=0.01, seed=3,
+                        noise_floor_MPa=0.05, noise_correlation=correlation,
+                        noise_process="ma")
+    model = PointModel(curves)
+    z = np.ones(curves[0].strain.size)
+    assert np.allclose(model.standardized(0, model.sigma[0] * z), model.noise[0].whiten(z))
+    summary = noise_summary(SimpleNamespace(curves=curves, noise=model.noise))
+    assert summary["correlated"] == bool(correlation)
+    assert [c["curve_id"] for c in summary["per_curve"]] == [c.curve_id for c in curves]
+    lines = "\n".join(_noise_lines(SimpleNamespace(curves=curves, noise=model.noise,
+                                                   sigma=model.sigma)))
+    if correlation:
+        assert "**Correlated noise found**" in lines and "moving average" in lines
+        assert 0.6 < summary["lag1_median"] < 0.75
+    else:
+        assert "No correlated noise found" in lines
+        assert abs(summary["lag1_median"]) < 0.2
+    floors = [c["floor_MPa"] for c in summary["per_curve"]]
+    assert 0.02 < np.median(floors) < 0.1
 
 
 def test_structure_statistic_is_chi_square_on_noise_and_sees_a_trend(table7) -> None:

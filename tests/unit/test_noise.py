@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from calibration.data.tensile import TensileCurve
-from calibration.noise import NoiseModel, estimate, of_curve
+from calibration.noise import NoiseModel, _window_rho, estimate, of_curve
 from calibration.synth import add_noise, ma_window, noise_draws
 from material.fileio import InputError
 
@@ -57,6 +57,7 @@ def test_the_estimate_recovers_floor_relative_part_and_correlation(floor, rel, r
     reads as a little correlation)."""
     strain, y = _rising(2001)
     est = estimate(add_noise(y, np.random.default_rng(7), rel, floor, rho, "ar1"), strain)
+    assert est.process == "ar1"
     hard = floor > 10 * rel or rho == 0.9
     assert est.relative == pytest.approx(rel, rel=0.3 if hard else 0.1)
     assert est.floor_MPa == pytest.approx(floor, abs=0.25 * floor + 0.003)
@@ -67,21 +68,78 @@ def test_the_estimate_recovers_floor_relative_part_and_correlation(floor, rel, r
         assert -0.15 < est.rho < 0.2 and not est.correlated
 
 
+@pytest.mark.parametrize("correlation", [0.5, 0.69, 0.9])
+def test_moving_average_noise_is_told_from_ar1_with_its_window(correlation) -> None:
+    """2001 points, a 0.05 MPa floor and 1 %, windows of 2, 3 and 10 points. Measured over
+    seeds 0-19: the window within 5 % (2 and 3 points; 10 points: within 12 % in 18 of 20,
+    AR(1) in the other two), the median sigma within 5 % (10 points: -6 % to +30 %); this
+    seed is the one at 5 % and 12 %."""
+    strain, y = _rising(2001)
+    est = estimate(add_noise(y, np.random.default_rng(7), 0.01, 0.05, correlation, "ma"),
+                   strain)
+    window = ma_window(correlation)
+    assert est.process == "ma"
+    assert est.window == pytest.approx(window, rel=0.07 if window < 10 else 0.15)
+    assert est.lag1 == pytest.approx(1.0 - 1.0 / window, abs=0.02)
+    assert est.correlated
+    sigma = np.median(est.sigma_MPa(y) / NoiseModel(0.05, 0.01, 0.0, 1.0).sigma_MPa(y))
+    assert sigma == pytest.approx(1.0, abs=0.05 if window < 10 else 0.3)
+
+
+def test_a_short_window_on_a_tensile_curve_is_not_read_as_ar1_at_its_bound() -> None:
+    """201 points, a window of 3 (lag-1 0.69) and a 0.056 MPa floor: AR(1) alone fitted rho
+    at its bound (0.98) and five times the noise on such curves of the `diagnose`
+    conditions, so that the fits wandered in level. Measured over seeds 0-19: the window
+    shape in 15 of 20 (windows 2.4-3.6), the others AR(1) with rho 0.64-0.98 (two at the
+    bound); the median over seeds of the median sigma ratio 1.08."""
+    strain, y = _tensile(201)
+    truth = NoiseModel(0.056, 0.01, 0.0, 1.0).sigma_MPa(y)
+    fits = [estimate(add_noise(y, np.random.default_rng(seed), 0.01, 0.056, 0.69, "ma"),
+                     strain) for seed in range(20)]
+    windows = [e.window for e in fits if e.process == "ma"]
+    assert len(windows) >= 12 and all(2.3 < w < 3.7 for w in windows)
+    assert sum(e.rho >= 0.95 for e in fits) <= 3
+    ratio = np.median([np.median(e.sigma_MPa(y) / truth) for e in fits])
+    assert ratio == pytest.approx(1.0, abs=0.15)
+
+
+@pytest.mark.parametrize("window", [2, 3, 10])
+def test_whitening_moving_average_noise_keeps_the_long_run_variance(window) -> None:
+    """The AR(1) of a window's long-run variance: a window of L points has tau = L, so
+    rho = (L - 1) / (L + 1); sums over 1000 whitened points then have 1000 times a point's
+    unit variance, while single points are over-corrected (variance below 1)."""
+    assert _window_rho(window) == pytest.approx((window - 1) / (window + 1))
+    z = noise_draws(np.random.default_rng(2), 200_000, 1.0 - 1.0 / window, "ma")
+    w = NoiseModel(0.0, 0.01, _window_rho(window), 1.0, 0, "ma", window).whiten(z)
+    assert np.var(w) < 0.9
+    sums = w.reshape(200, 1000).sum(axis=1)
+    assert np.var(sums) / 1000 == pytest.approx(1.0, abs=0.3)  # 200 blocks: +-10 % sd
+
+
 @pytest.mark.parametrize("rho", [0.0, 0.6, 0.9])
 def test_the_estimate_on_a_steep_elastic_rise(rho) -> None:
     """201 points, a 0.03 MPa floor and 1 %: the rise's curvature adds to the differences
-    there. Measured over 20 draws: the median of the estimated over the true sigma 1.06
-    (rho 0 and 0.6) and 0.90 (rho 0.9); the lag-1 correlation at most 0.21 below the truth
-    (0.9: 0.6-0.98, the bound)."""
+    there. Measured over 20 draws: the median of the estimated over the true sigma 1.06 (rho
+    0 and 0.6); rho at most 0.21 below the truth (0.9: 0.63-0.98, the bound). At rho 0.9 the
+    four lags within 0.02 strain do not pin the correlation: the estimates split between
+    AR(1) at its bound (sigma 2.5 times the truth) and lower rho or a window of 13-15
+    points; the long-run standard deviation, sigma sqrt((1 + rho) / (1 - rho)), which the
+    level of a curve and a cell test rest on, is within 0.32-6.2 of the truth, median 1.04
+    (AR(1) alone: 0.24-6.2, median 0.84)."""
     strain, y = _tensile(201)
     rng = np.random.default_rng(4)
     truth = NoiseModel(0.03, 0.01, rho, float(y.max()))
-    ratios, rhos = [], []
+    ratios, rhos, long_run = [], [], []
     for _ in range(20):
         est = estimate(add_noise(y, rng, 0.01, 0.03, rho, "ar1"), strain)
         ratios.append(np.median(est.sigma_MPa(y) / truth.sigma_MPa(y)))
         rhos.append(est.rho)
-    assert np.median(ratios) == pytest.approx(1.0, abs=0.1)
+        long_run.append(ratios[-1] * math.sqrt((1 + est.rho) / (1 - est.rho)
+                                               * (1 - rho) / (1 + rho)))
+    if rho < 0.9:
+        assert np.median(ratios) == pytest.approx(1.0, abs=0.1)
+    else:
+        assert np.median(long_run) == pytest.approx(1.0, abs=0.1)
     assert min(rhos) >= rho - (0.3 if rho == 0.9 else 0.25)
 
 
