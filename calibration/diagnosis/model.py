@@ -10,6 +10,7 @@ import numpy as np
 from calibration.diagnosis.candidates import CANDIDATES
 from calibration.diagnosis.point_fit import PointFit
 from calibration.diagnosis.residuals import Structure
+from calibration.noise import NoiseModel
 
 ALPHA = 1e-3  # family-wise false-finding rate of each test
 
@@ -51,5 +52,5 @@ class Diagnosis:
     candidates: list[str] = field(default_factory=lambda: sorted(CANDIDATES))
     measure: str = "true"
     fe: dict | None = None  # the FE baseline's fit and check (engineering curves)
-    noise: list = field(default_factory=list)  # calibration.noise.NoiseModel per curve
+    noise: list[NoiseModel] = field(default_factory=list)  # per curve
     sigma: list[np.ndarray] = field(default_factory=list)  # noise sd per point [MPa]
