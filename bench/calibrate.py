@@ -26,7 +26,7 @@ from calibration.data.tensile import read_tensile_dataset  # noqa: E402
 from calibration.fe_fit import FEFitOptions  # noqa: E402
 from calibration.forward import ForwardRunner  # noqa: E402
 from calibration.stage2 import fit_stage2  # noqa: E402
-from ionoheal.demo import REFERENCE_DATA  # noqa: E402
+from ionoheal.paper import REFERENCE_DATA  # noqa: E402
 from material import params  # noqa: E402
 from material.params import jc_values  # noqa: E402
 

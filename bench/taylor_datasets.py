@@ -1,5 +1,5 @@
 """The Johnson–Cook copper model against every room-temperature OFHC copper Taylor test in
-data/taylor/ofhc_copper_room_temperature.csv, by the axisymmetric FE of sph_impact/axisym_fe.py.
+sph_impact/data/taylor_ofhc_copper.csv, by the axisymmetric FE of sph_impact/axisym_fe.py.
 
     .venv/bin/python bench/taylor_datasets.py --png docs/figures/taylor_datasets.png --json
 
@@ -23,55 +23,21 @@ from pathlib import Path
 
 from material.fileio import InputError
 from sph_impact.axisym_fe import TAYLOR_WALL_FRICTION
-from sph_impact.taylor_tests import read_taylor_tests, run_test
+from sph_impact.taylor_tests import (
+    PUBLISHED_TAYLOR_TESTS,
+    published_png,
+    read_taylor_tests,
+    run_test,
+    summary,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT / "data" / "taylor" / "ofhc_copper_room_temperature.csv"
+DATA = PUBLISHED_TAYLOR_TESTS
 
 
 def _fail(message: str) -> None:
     print(message, file=sys.stderr)
     raise SystemExit(2)
-
-
-def summary(rows: list[dict]) -> dict:
-    out = {}
-    for source in dict.fromkeys(r["source"] for r in rows):
-        d = [r["difference_pct"] for r in rows if r["source"] == source]
-        out[source] = {"tests": len(d), "mean_difference_pct": sum(d) / len(d),
-                       "max_abs_difference_pct": max(abs(x) for x in d)}
-    return out
-
-
-def write_png(rows: list[dict], path: Path, cells: int, friction: float) -> None:
-    """Model against experiment, Lf / L0, one colour a series, with the +-3 % band."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.0, 5.6))
-    lo, hi = 0.5, 0.95
-    ax.fill_between([lo, hi], [lo * 0.97, hi * 0.97], [lo * 1.03, hi * 1.03], color="0.9",
-                    label="within 3 %")
-    ax.plot([lo, hi], [lo, hi], "k-", lw=0.8)
-    for source in dict.fromkeys(r["source"] for r in rows):
-        sel = [r for r in rows if r["source"] == source]
-        ax.plot([r["final_length_mm"] / r["length_mm"] for r in sel],
-                [r["model_final_length_mm"] / r["length_mm"] for r in sel], "o", ms=5,
-                label=source.replace("_", " "))
-    ax.set_xlim(lo, hi)
-    ax.set_ylim(lo, hi)
-    ax.set_aspect("equal")
-    ax.set_xlabel("experiment Lf / L0")
-    ax.set_ylabel("model Lf / L0 (Johnson–Cook 1983 constants)")
-    ax.set_title(f"OFHC copper Taylor tests, room temperature\naxisymmetric FE, {cells} cells "
-                 f"across the radius, wall friction {friction:g}", fontsize=9)
-    ax.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
 
 
 def main() -> None:
@@ -104,7 +70,7 @@ def main() -> None:
         rows = list(pool.map(run_test, tests, [args.cells] * len(tests),
                              [args.wall_friction] * len(tests)))
     if args.png is not None:
-        write_png(rows, args.png, args.cells, args.wall_friction)
+        published_png(rows, args.png, args.cells, args.wall_friction)
     result = {"cells_radial": args.cells, "wall_friction": args.wall_friction, "tests": rows,
               "by_source": summary(rows)}
     if args.json:

@@ -32,11 +32,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
 from material.fileio import InputError, atomic_write_text
 from material.params import load, with_jc_values
 from material.point import strain_path, uniaxial_curve
+from material.progress import progress_bar
 from material.units import KELVIN
 
 CACHE_FORMAT = "ionoheal-forward-1"  # bump when the cache file layout or the encoding changes
@@ -257,8 +257,8 @@ class ForwardRunner:
                 self._log(key, task, hit.get("wall_s"), cached=True)
         self.cached, self.computed = len(results), 0
         failures: list[tuple[ForwardTask, BaseException]] = []
-        with tqdm(total=len(results) + len(todo), initial=len(results), desc="forward runs",
-                  unit="run", disable=not self.progress) as bar:
+        with progress_bar(len(results) + len(todo), "forward runs", "run", len(results),
+                          disable=not self.progress) as bar:
             for key, outcome in self._run(todo):
                 if isinstance(outcome, BaseException):
                     failures.append((todo[key], outcome))

@@ -42,12 +42,24 @@ def _number(value: float | None, digits: int) -> str:
     return DASH if value is None else f"{value:.{digits}g}"
 
 
-def _markdown(keys: tuple[str, ...], fitted: dict[str, float], paper: dict[str, float]) -> str:
-    lines = ["| parameter | paper | this work | difference [%] |", "|---|---:|---:|---:|"]
+def comparison_rows(keys: tuple[str, ...], fitted: dict[str, float],
+                    paper: dict[str, float]) -> list[dict]:
+    """One row a key: label, paper, ours and the difference in % of the paper's (None where
+    a value is missing or the paper's is zero)."""
+    rows = []
     for key in keys:
         ours, theirs = fitted.get(key), paper.get(key)
-        diff = (DASH if ours is None or not theirs
-                else f"{100.0 * (ours - theirs) / abs(theirs):+.2f}")
+        diff = None if ours is None or not theirs else 100.0 * (ours - theirs) / abs(theirs)
+        rows.append({"key": key, "label": LABELS[key], "paper": theirs, "ours": ours,
+                     "difference_pct": diff})
+    return rows
+
+
+def _markdown(keys: tuple[str, ...], fitted: dict[str, float], paper: dict[str, float]) -> str:
+    lines = ["| parameter | paper | this work | difference [%] |", "|---|---:|---:|---:|"]
+    for row in comparison_rows(keys, fitted, paper):
+        diff = DASH if row["difference_pct"] is None else f"{row['difference_pct']:+.2f}"
         # 7 digits show the paper's numbers as printed (703.4755); 6 are plenty for ours
-        lines.append(f"| {LABELS[key]} | {_number(theirs, 7)} | {_number(ours, 6)} | {diff} |")
+        lines.append(f"| {row['label']} | {_number(row['paper'], 7)} | "
+                     f"{_number(row['ours'], 6)} | {diff} |")
     return "\n".join(lines) + "\n"

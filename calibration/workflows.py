@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -100,16 +100,33 @@ def check_max_strain(max_strain: float | None) -> None:
                          f"got {max_strain:g}")
 
 
+def select_curves(dataset: TensileDataset, curve_ids: Sequence[str]) -> TensileDataset:
+    """The dataset's curves of ``curve_ids``, in the dataset's order (none given: all)."""
+    if not curve_ids:
+        return dataset
+    unknown = sorted(set(curve_ids) - {c.curve_id for c in dataset.curves})
+    if unknown:
+        raise InputError(f"curves {', '.join(unknown)}: not in the dataset",
+                         file=str(dataset.root))
+    return dataclasses.replace(dataset, curves=tuple(c for c in dataset.curves
+                                                     if c.curve_id in set(curve_ids)))
+
+
+def cut_at_strain(dataset: TensileDataset, max_strain: float | None) -> TensileDataset:
+    """Every curve up to engineering strain max_strain (None: whole curves)."""
+    check_max_strain(max_strain)
+    if max_strain is None:
+        return dataset
+    return dataclasses.replace(dataset, curves=tuple(up_to_strain(c, max_strain)
+                                                     for c in dataset.curves))
+
+
 def calibrate_joint(data: str | Path, out: Path, base: str, runner: ForwardRunner,
                     mesh: str = "coarse", max_strain: float | None = None,
                     progress: Callable[[str], None] | None = None) -> str:
     """FE-in-the-loop joint fit on engineering curves into out/: parameters.toml, table7.md,
     joint.json (values, standard errors, correlation, iterations), fits.png."""
-    check_max_strain(max_strain)
-    dataset = engineering_dataset(data, "joint")
-    if max_strain is not None:
-        dataset = dataclasses.replace(dataset, curves=tuple(
-            up_to_strain(c, max_strain) for c in dataset.curves))
+    dataset = cut_at_strain(engineering_dataset(data, "joint"), max_strain)
     start = params.load(base)
     out.mkdir(parents=True, exist_ok=True)
     fit = fit_fe(dataset.curves, start, runner,
@@ -130,11 +147,14 @@ def calibrate_joint(data: str | Path, out: Path, base: str, runner: ForwardRunne
 
 
 def calibrate_stage2(data: str | Path, out: Path, start_params: str, runner: ForwardRunner,
-                     mesh: str = "coarse", progress: Callable[[str], None] | None = None
-                     ) -> str:
+                     mesh: str = "coarse", progress: Callable[[str], None] | None = None,
+                     max_strain: float | None = None, curve_ids: Sequence[str] = ()) -> str:
     """The paper's §2.4 FE tuning sequence from ``start_params`` (the stage-1 set) into
-    out/: parameters.toml, table7.md, stage2.json (every step), fits.png."""
-    dataset = engineering_dataset(data, "2")
+    out/: parameters.toml, table7.md, stage2.json (every step), fits.png. max_strain: fit
+    every curve only up to this engineering strain (None: whole curves); curve_ids: only
+    these curves (none given: all)."""
+    dataset = cut_at_strain(select_curves(engineering_dataset(data, "2"), curve_ids),
+                            max_strain)
     start = params.load(start_params)
     out.mkdir(parents=True, exist_ok=True)
     options = FEFitOptions(mesh=mesh)
@@ -149,8 +169,9 @@ def calibrate_stage2(data: str | Path, out: Path, start_params: str, runner: For
     table = _write_table7(dataset, out, result.material, status)
     atomic_write_text(out / "stage2.json", json.dumps({
         "dataset": str(data), "provenance": provenance(dataset), "mesh": mesh,
-        "start": start.name, "values": result.values, "fe_runs": result.fe_runs,
-        "steps": [r.as_dict() for r in result.steps]}, indent=2) + "\n")
+        "max_strain": max_strain, "curves": [c.curve_id for c in dataset.curves],
+        "start": start.name, "values": result.values,
+        "fe_runs": result.fe_runs, "steps": [r.as_dict() for r in result.steps]}, indent=2) + "\n")
     _fits_png(dataset, {c.curve_id: np.interp(c.strain, r["strain_eng"], r["stress_eng_MPa"],
                                               right=np.nan)
                         for c, r in zip(picks, final, strict=True)}, out)

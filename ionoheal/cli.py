@@ -183,8 +183,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True)
     p.set_defaults(func=commands.cmd_taylor)
 
-    p = sub.add_parser("demo", help="the main job on the bundled data")
+    p = sub.add_parser("paper", help="reproduce the paper from real computation: "
+                       "calibration (Tables 3, 7), impacts (Tables 6, 8), Taylor bar, "
+                       "diagnosis; OUT/report.html and OUT/report.md")
+    p.add_argument("--out", required=True)
+    p.add_argument("--quick", action="store_true",
+                   help="coarse settings (ionoheal/data/paper/quick.toml): minutes, not hours")
+    p.add_argument("--settings", default=None,
+                   help="a settings TOML of the chain (default: ionoheal/data/paper/full.toml)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the run in OUT: finished steps are read back")
+    p.add_argument("--workers", type=int, default=None,
+                   help="LocalCluster workers (default: one per core; 0: no Dask)")
+    p.add_argument("--scheduler", default=None,
+                   help="address of an existing Dask scheduler (default: a LocalCluster)")
+    p.add_argument("--quiet", action="store_true", help="no progress (OUT/paper.log keeps it)")
+    p.set_defaults(func=commands.cmd_paper)
+
+    p = sub.add_parser("demo", help="ionoheal paper --quick --resume into --out: the main "
+                       "job on the bundled data")
     p.add_argument("--out", default="out/demo")
+    p.add_argument("--workers", type=int, default=None,
+                   help="LocalCluster workers (default: one per core; 0: no Dask)")
+    p.add_argument("--quiet", action="store_true", help="no progress")
     p.set_defaults(func=commands.cmd_demo)
     return parser
 
@@ -198,6 +219,9 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"ionoheal: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("ionoheal: interrupted", file=sys.stderr)
+        return 130
     except Exception:
         print(BUG_LINE, file=sys.stderr, flush=True)
         raise

@@ -16,6 +16,7 @@ from pathlib import Path
 from material import params
 from material.fileio import InputError, atomic_write_text
 from material.point import curve_csv, strain_path, uniaxial_curve
+from material.progress import progress_bar
 from material.units import ABSOLUTE_ZERO_C, KELVIN
 
 DEFAULT_FIELDS_AT = (0.5, 1.0, 1.5, 2.0)  # engineering strains of `tensile`'s VTU fields
@@ -119,8 +120,6 @@ def _fields_at(args: argparse.Namespace) -> tuple[float, ...]:
 
 
 def cmd_tensile(args: argparse.Namespace) -> int:
-    from tqdm import tqdm  # noqa: PLC0415 - keeps the light commands fast to start
-
     from fem_tensile import (  # noqa: PLC0415
         SolverOptions,
         TensileCondition,
@@ -139,8 +138,8 @@ def cmd_tensile(args: argparse.Namespace) -> int:
     check_request(condition, options)  # before the progress bar: an error stays one line
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    with tqdm(total=args.max_strain, unit="strain", bar_format="{l_bar}{bar}| {n:.3f}/"
-              "{total:.3f} [{elapsed}<{remaining}]", disable=args.quiet) as bar:
+    with progress_bar(args.max_strain, "", "strain", bar_format="{l_bar}{bar}| {n:.3f}/"
+                      "{total:.3f} [{elapsed}<{remaining}]", disable=args.quiet) as bar:
         def progress(strain: float) -> None:
             bar.update(strain - bar.n)
 
@@ -304,7 +303,8 @@ def _impact_explain(run_dir: Path) -> int:
 def _impact_sweep(args: argparse.Namespace, model: str) -> int:
     """Every test of the table on Dask through the forward runner (each run resumable from
     its checkpoint, each finished one cached), then DIR/table6.md and the figure."""
-    from calibration.forward import ForwardError, ForwardRunner, ForwardTask  # noqa: PLC0415
+    from calibration.forward import ForwardError, ForwardRunner  # noqa: PLC0415
+    from ionoheal.runs import impact_sweep  # noqa: PLC0415
     from sph_impact import sweep  # noqa: PLC0415
     from sph_impact.case import resolve_material  # noqa: PLC0415
     from sph_impact.paper_tests import PAPER_IMPACT_TESTS, read_impact_tests  # noqa: PLC0415
@@ -316,21 +316,17 @@ def _impact_sweep(args: argparse.Namespace, model: str) -> int:
     if not spacing > 0:
         raise InputError(f"--spacing-mm: expected > 0, got {spacing}")
     out = Path(args.out).resolve()
-    tasks = [ForwardTask("sph_impact.sweep:run_test", {
-        "test": t.test, "out_dir": str(out), "spacing_mm": spacing, "model": model,
-        "end_us": args.end_us, "tests_file": None if args.tests_file is None else
-        str(Path(args.tests_file).resolve())}) for t in tests]
     try:
         with ForwardRunner(out / "cache", scheduler=args.scheduler, n_workers=args.workers,
                            progress=not args.quiet, log_path=out / "sweep.log") as runner:
-            results = runner.map(tasks)
+            results = impact_sweep(runner, out, tests, spacing, model, args.end_us,
+                                   args.tests_file)
     except ForwardError as exc:  # a fault in a run: the others are kept, a rerun resumes
         print(f"ionoheal: error: {exc}", file=sys.stderr)
         return 1
     tests_name = args.tests_file or "the paper (sph_impact/data/impact_tests.csv)"
     source = f"SPH, {model}, spacing {spacing:g} mm, tests of {tests_name}"
-    files = sweep.write_sweep(out, tests, {t.test: r for t, r in zip(tests, results,
-                                                                    strict=True)}, source)
+    files = sweep.write_sweep(out, tests, results, source)
     print((out / "table6.md").read_text())
     print("wrote " + ", ".join(str(f) for f in files))
     return 0
@@ -347,7 +343,35 @@ def cmd_taylor(args: argparse.Namespace) -> int:
     return _run_sph(case, Path(args.out), not args.quiet, False)
 
 
-def cmd_demo(args: argparse.Namespace) -> None:
-    from ionoheal.demo import run_demo  # noqa: PLC0415
+def _paper(out: Path, settings_path: Path, args: argparse.Namespace, resume: bool,
+           command: str) -> int:
+    from ionoheal.paper import load_settings, run_paper  # noqa: PLC0415
 
-    run_demo(Path(args.out))
+    _check_workers(args)
+    settings = load_settings(settings_path)
+    status = run_paper(out, settings, workers=args.workers,
+                       scheduler=getattr(args, "scheduler", None), resume=resume,
+                       quiet=args.quiet, command=command)
+    print(f"wrote {out.resolve() / 'report.html'} and report.md"
+          + ("" if status == 0 else f" (incomplete, exit status {status}: the same "
+             "command with --resume continues)"))
+    return status
+
+
+def cmd_paper(args: argparse.Namespace) -> int:
+    from ionoheal.paper import SETTINGS_DIR  # noqa: PLC0415
+
+    if args.quick and args.settings:
+        raise InputError("paper: --quick and --settings: expected one of them")
+    settings = (Path(args.settings) if args.settings else
+                SETTINGS_DIR / ("quick.toml" if args.quick else "full.toml"))
+    command = "ionoheal paper" + (" --quick" if args.quick else "") + (
+        f" --settings {args.settings}" if args.settings else "") + f" --out {args.out}"
+    return _paper(Path(args.out), settings, args, args.resume, command)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from ionoheal.paper import SETTINGS_DIR  # noqa: PLC0415
+
+    return _paper(Path(args.out), SETTINGS_DIR / "quick.toml", args, True,
+                  f"ionoheal paper --quick --resume --out {args.out}")

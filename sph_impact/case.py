@@ -383,9 +383,10 @@ def taylor_case(velocity_m_s: float, spacing_mm: float | None = None,
                 temperature_K: float = TAYLOR_T0_K) -> ImpactCase:
     """A copper Taylor bar on a rigid wall at z = 0 with Coulomb friction `friction`
     (0: frictionless): validation.md §C's bar unless diameter_mm, length_mm and
-    temperature_K say otherwise (the other published tests: data/taylor/). The default
-    spacing is D / 16, rounded to whole layers along the bar; the default end time 80 us,
-    when §C's bar has stopped deforming, scaled with the length for longer bars."""
+    temperature_K say otherwise (the other published tests:
+    sph_impact/data/taylor_ofhc_copper.csv). The default spacing is D / 16, rounded to
+    whole layers along the bar; the default end time 80 us, when §C's bar has stopped
+    deforming, scaled with the length for longer bars."""
     src = f"taylor bar v={velocity_m_s} m/s"
     v = _positive(velocity_m_s, src, "velocity_m_s")
     mu = _nonnegative(friction, src, "wall_friction")

@@ -1,5 +1,5 @@
 """Impact test table (docs/data-formats.md §3): reader with validation, writer, the paper's
-table (shipped with the package).
+table (shipped with the package); the paper's own SPH results (its Table 8).
 
 Units: velocity km/s, plate thickness and projectile diameter mm.
 """
@@ -23,6 +23,8 @@ REQUIRED_COLUMNS = ("test", "velocity_km_s", "thickness_mm", "projectile_diamete
 TABLE_NAME = "impact_tests.csv"
 # Paper Tables 1 and 6 with the §3.1 observations, package data of sph_impact.
 PAPER_IMPACT_TESTS: Path = Path(__file__).resolve().parent / "data" / TABLE_NAME
+# Paper Table 8: its SPH exit speeds of tests 1 and 3, package data of sph_impact.
+PAPER_SPH_RESULTS: Path = Path(__file__).resolve().parent / "data" / "paper_sph_results.csv"
 
 
 @dataclass(frozen=True)
@@ -122,3 +124,26 @@ def write_impact_tests(path: str | Path, tests: Sequence[ImpactTest]) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, csv_text(rows))
     return path
+
+
+@dataclass(frozen=True)
+class PaperSPHResult:
+    """A row of the paper's Table 8: its simulated exit speed (km/s) and healing (words)."""
+
+    test: int
+    v_out_km_s: float
+    healing: str
+
+
+def read_paper_sph_results(path: str | Path = PAPER_SPH_RESULTS) -> tuple[PaperSPHResult, ...]:
+    """The paper's Table 8 (columns test, v_out_km_s, healing)."""
+    display = str(path)
+    if not Path(path).is_file():
+        raise InputError("expected the paper's SPH results table, got no such file",
+                         file=display)
+    table = read_csv_table(Path(path), display)
+    table.require("test", "v_out_km_s", "healing")
+    return tuple(PaperSPHResult(_positive_int(row["test"], file=display, line=line),
+                                parse_float(row["v_out_km_s"], file=display, line=line,
+                                            column="v_out_km_s"), row["healing"])
+                 for line, row in table.rows)

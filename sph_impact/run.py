@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from material.fileio import InputError
+from material.progress import progress_bar
 from sph_impact import analysis, closure, departure, output
 from sph_impact.bodies import build_state
 from sph_impact.case import ImpactCase
@@ -136,8 +137,6 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
     """Run a case; write DIR/result.json, history.csv, frames (VTU, PNG); return the result.
 
     resume: continue from DIR/checkpoint.npz (an error if it is of another case)."""
-    from tqdm import tqdm
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     ckpt = out_dir / "checkpoint.npz"
@@ -167,10 +166,10 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
         every = np.append(np.arange(0.0, end, nc.frame_every_us * 1e-6), end)
         frame_times = every if every.size > frame_times.size else frame_times
     axis_xy = _axis_xy(case)
-    bar = tqdm(total=round(end * 1e6, 6), initial=round(state.t * 1e6, 6), unit="us",
-               disable=not progress, desc=case.name,
-               bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} us "
-                          "[{elapsed}<{remaining}]{postfix}")
+    bar = progress_bar(round(end * 1e6, 6), case.name, "us", round(state.t * 1e6, 6),
+                       disable=not progress,
+                       bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.3f}/{total:.3f} us "
+                                  "[{elapsed}<{remaining}]{postfix}")
 
     def frame_due() -> bool:
         return meta["frame"] < len(frame_times) and state.t >= frame_times[meta["frame"]] - 1e-15

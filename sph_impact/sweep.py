@@ -50,7 +50,7 @@ def _fmt(value: float | None, digits: int = 2) -> str:
     return f"{value:.{digits}f}"
 
 
-def _measured_melt_zone(t: ImpactTest) -> float | None:
+def measured_melt_zone(t: ImpactTest) -> float | None:
     text = t.observations.get(MELT_ZONE_KEY, "")
     return float(text) if text else None
 
@@ -75,7 +75,7 @@ def table6_markdown(tests: Sequence[ImpactTest], results: dict[int, dict], sourc
             f"| {t.test} | {t.velocity_km_s:g} | {t.thickness_mm:g} | "
             f"{'yes' if t.healed else 'no'} | {'yes' if r['healed'] else 'no'} | "
             f"{_fmt(r.get('closure_time_us'), 1)} | {r.get('stop', '–')} at "
-            f"{r['end_time_us']:.0f} µs | {_fmt(_measured_melt_zone(t), 1)} | "
+            f"{r['end_time_us']:.0f} µs | {_fmt(measured_melt_zone(t), 1)} | "
             f"{_fmt(r[MELT_ZONE_KEY])} | {_fmt(r['v_out_km_s'])} |")
     lines += ["", f"Healing outcomes matched: **{matched} of {len(tests)}**.", ""]
     return "\n".join(lines)

@@ -25,7 +25,7 @@ from calibration.stage2 import (
     up_to_strain,
 )
 from calibration.workflows import JOINT_MAX_ITERATIONS
-from ionoheal.demo import REFERENCE_DATA
+from ionoheal.paper import REFERENCE_DATA
 from material import params
 from material.params import jc_values, with_jc_values
 from tests.far_start import far_start

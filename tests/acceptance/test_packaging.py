@@ -1,5 +1,6 @@
 """A non-editable install carries the data its commands read: the wheel holds the impact
-test table, the bundled reference dataset, the presets, materials and meshes, and nothing of
+test table, the paper's SPH results, the published Taylor tests, the bundled reference
+dataset, the settings of ionoheal paper, the presets, materials and meshes, and nothing of
 the repository's tests, benchmarks or docs."""
 
 from __future__ import annotations
@@ -12,7 +13,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[2]
 SHIPPED = ("sph_impact/data/impact_tests.csv", "ionoheal/data/reference/manifest.csv",
            "ionoheal/data/reference/curves/T23C_10mmpmin.csv", "material/presets/table7.toml",
-           "sph_impact/materials/al2024_t351.toml", "meshes/dogbone_half_coarse_t2.0.msh")
+           "sph_impact/materials/al2024_t351.toml", "meshes/dogbone_half_coarse_t2.0.msh",
+           "sph_impact/data/paper_sph_results.csv", "sph_impact/data/taylor_ofhc_copper.csv",
+           "ionoheal/data/paper/quick.toml", "ionoheal/data/paper/full.toml")
 
 
 def test_the_wheel_carries_the_data_the_commands_read(tmp_path) -> None:

@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 
 from sph_impact import axisym_fe as axisym
-from sph_impact.taylor_tests import read_taylor_tests, run_test
+from sph_impact.taylor_tests import PUBLISHED_TAYLOR_TESTS, read_taylor_tests, run_test
 
 ROOT = Path(__file__).resolve().parents[2]
-DATA = ROOT / "data" / "taylor" / "ofhc_copper_room_temperature.csv"
+DATA = PUBLISHED_TAYLOR_TESTS
 
 # sph_impact/materials/ofhc_copper.toml; the bulk modulus is the Hugoniot's rho c0^2 (the
 # pressure comes from the Mie–Grüneisen EOS), not E / (3 (1 - 2 nu))
@@ -48,7 +48,7 @@ def test_taylor_reference_length_is_mesh_converged(bars) -> None:
 
 def test_regression_guard_the_model_against_two_published_coppers() -> None:
     """A regression guard, not a validation: the model's own differences from two published
-    OFHC copper tests (data/taylor/ofhc_copper_room_temperature.csv) as this code computes
+    OFHC copper tests (sph_impact/data/taylor_ofhc_copper.csv) as this code computes
     them, +6.1 % on Johnson & Cook's bar at 130 m/s and -0.9 % on Wilkins & Guinan's 23.47 mm
     bar at 153 m/s, pinned to 0.1 point so that a change of the solver or the kernels shows.
     The comparison with experiment is docs/validation.md's (bench/taylor_datasets.py runs all

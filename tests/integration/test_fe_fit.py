@@ -10,7 +10,7 @@ from calibration.data.conditions import CONDITION_SETS, crosshead
 from calibration.data.tensile import TensileCurve
 from calibration.fe_fit import Anderson, BarPath, FEFitOptions, curve_task, fe_forward, fit_fe
 from calibration.synth import synthesize, write_synthetic
-from ionoheal.demo import REFERENCE_DATA
+from ionoheal.paper import REFERENCE_DATA
 from material.point import uniaxial_curve
 from tests.cli_runner import run_cli
 from tests.doubles import StandInFE

@@ -16,11 +16,11 @@ import pytest
 
 from material.elasticity import lame_parameters
 from sph_impact import axisym_fe as axisym
-from sph_impact.taylor_tests import COLUMNS, read_taylor_tests
+from sph_impact.taylor_tests import COLUMNS, PUBLISHED_TAYLOR_TESTS, read_taylor_tests
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "bench" / "taylor_axisym.py"
-DATA = ROOT / "data" / "taylor" / "ofhc_copper_room_temperature.csv"
+DATA = PUBLISHED_TAYLOR_TESTS
 
 # sph_impact/materials/ofhc_copper.toml; the bulk modulus is the Hugoniot's rho c0^2 (the
 # pressure comes from the Mie–Grüneisen EOS), not E / (3 (1 - 2 nu))

@@ -15,7 +15,7 @@ from calibration.data.tensile import (
     summarize,
     write_tensile_dataset,
 )
-from ionoheal.demo import REFERENCE_DATA
+from ionoheal.paper import REFERENCE_DATA
 from material.fileio import InputError
 from sph_impact.paper_tests import (
     PAPER_IMPACT_TESTS,

@@ -144,8 +144,9 @@ def test_resolution_at_the_floor_builds() -> None:
 
 
 def test_a_taylor_bar_of_another_test_is_built_to_its_own_size() -> None:
-    # Wilkins & Guinan 1973's bar (data/taylor/): 23.47 mm long at 294 K; D / 16 rounded to
-    # whole layers along it, the end time 80 us (not longer than §C's 25.4 mm bar)
+    # Wilkins & Guinan 1973's bar (sph_impact/data/taylor_ofhc_copper.csv): 23.47 mm long at
+    # 294 K; D / 16 rounded to whole layers along it, the end time 80 us (not longer than
+    # §C's 25.4 mm bar)
     case = taylor_case(153.0, diameter_mm=7.62, length_mm=23.47, temperature_K=294.0)
     bar = case.bodies[0]
     assert bar.length_m == pytest.approx(23.47e-3) and bar.temperature_K == 294.0
