@@ -193,11 +193,13 @@ def _check(s: PaperSettings, path: str) -> None:
             raise InputError(f"key {key!r}: expected one of {', '.join(MESHES)}, got {mesh!r}",
                              file=path)
     positive = {"stage1.points": s.stage1.points, "impact.spacing_mm": s.impact.spacing_mm,
-                "taylor.fe_cells": s.taylor.fe_cells,
-                "diagnose.fe_iterations": s.diagnose.fe_iterations}
+                "taylor.fe_cells": s.taylor.fe_cells}
     for key, value in positive.items():
         if not value > 0:
             raise InputError(f"key {key!r}: expected > 0, got {value}", file=path)
+    if s.diagnose.fe_iterations < 0:
+        raise InputError(f"key 'diagnose.fe_iterations': expected >= 0, got "
+                         f"{s.diagnose.fe_iterations}", file=path)
     for key, value in (("impact.end_us", s.impact.end_us),
                        ("taylor.spacing_mm", s.taylor.spacing_mm),
                        ("stage2.max_strain", s.stage2.max_strain),
