@@ -148,16 +148,17 @@ def calibrate_joint(data: str | Path, out: Path, base: str, runner: ForwardRunne
 
 def calibrate_stage2(data: str | Path, out: Path, start_params: str, runner: ForwardRunner,
                      mesh: str = "coarse", progress: Callable[[str], None] | None = None,
-                     max_strain: float | None = None, curve_ids: Sequence[str] = ()) -> str:
+                     max_strain: float | None = None, curve_ids: Sequence[str] = (),
+                     fe_iterations: int = FEFitOptions.max_iterations) -> str:
     """The paper's §2.4 FE tuning sequence from ``start_params`` (the stage-1 set) into
     out/: parameters.toml, table7.md, stage2.json (every step), fits.png. max_strain: fit
     every curve only up to this engineering strain (None: whole curves); curve_ids: only
-    these curves (none given: all)."""
+    these curves (none given: all); fe_iterations: the most FE iterations of each step."""
     dataset = cut_at_strain(select_curves(engineering_dataset(data, "2"), curve_ids),
                             max_strain)
     start = params.load(start_params)
     out.mkdir(parents=True, exist_ok=True)
-    options = FEFitOptions(mesh=mesh)
+    options = FEFitOptions(mesh=mesh, max_iterations=fe_iterations)
     result = fit_stage2(dataset.curves, start, runner, options, progress=progress)
     slow = crosshead_to_rate(FIGURE_SPEED_MM_PER_MIN)
     picks = [c for c in dataset.curves if rate_matches(c.strain_rate_per_s, slow)]
@@ -170,7 +171,7 @@ def calibrate_stage2(data: str | Path, out: Path, start_params: str, runner: For
     atomic_write_text(out / "stage2.json", json.dumps({
         "dataset": str(data), "provenance": provenance(dataset), "mesh": mesh,
         "max_strain": max_strain, "curves": [c.curve_id for c in dataset.curves],
-        "start": start.name, "values": result.values,
+        "fe_iterations": fe_iterations, "start": start.name, "values": result.values,
         "fe_runs": result.fe_runs, "steps": [r.as_dict() for r in result.steps]}, indent=2) + "\n")
     _fits_png(dataset, {c.curve_id: np.interp(c.strain, r["strain_eng"], r["stress_eng_MPa"],
                                               right=np.nan)

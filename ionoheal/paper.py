@@ -86,6 +86,7 @@ class Stage2Settings:
     curves: tuple[str, ...] = ()  # the curve ids to use; (): all
     mesh: str = "coarse"
     max_strain: float | None = None  # engineering; None: whole curves
+    fe_iterations: int = 8  # the most FE iterations of each step of the tuning sequence
 
 
 @dataclass(frozen=True)
@@ -193,7 +194,8 @@ def _check(s: PaperSettings, path: str) -> None:
             raise InputError(f"key {key!r}: expected one of {', '.join(MESHES)}, got {mesh!r}",
                              file=path)
     positive = {"stage1.points": s.stage1.points, "impact.spacing_mm": s.impact.spacing_mm,
-                "taylor.fe_cells": s.taylor.fe_cells}
+                "taylor.fe_cells": s.taylor.fe_cells,
+                "stage2.fe_iterations": s.stage2.fe_iterations}
     for key, value in positive.items():
         if not value > 0:
             raise InputError(f"key {key!r}: expected > 0, got {value}", file=path)
@@ -299,13 +301,13 @@ def step_stage2(ctx: Context) -> dict:
     data = s.data or REFERENCE_DATA
     workflows.calibrate_stage2(data, out, str(start), ctx.runner, s.mesh,
                                lambda line: ctx.say(f"stage2: {line}"), s.max_strain,
-                               s.curves)
+                               s.curves, s.fe_iterations)
     fit = json.loads((out / "stage2.json").read_text())
     found = material_values(params.load(str(out / "parameters.toml")))
     steps = [{"name": st["step"], "converged": st["converged"]} for st in fit["steps"]]
     return {"data": _data_name(data), "provenance": fit["provenance"], "mesh": s.mesh,
             "max_strain": s.max_strain, "curves": len(fit["curves"]),
-            "fe_runs": fit["fe_runs"], "steps": steps,
+            "fe_iterations": s.fe_iterations, "fe_runs": fit["fe_runs"], "steps": steps,
             "rows": comparison_rows(TABLE7_KEYS, found, material_values(params.load("table7"))),
             "parameters": _rel(ctx, out / "parameters.toml"),
             "figures": [_rel(ctx, out / "fits.png")]}

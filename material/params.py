@@ -8,6 +8,9 @@ TOML layout (every key has its unit in its name; MPa for stresses)::
     [eos]           s  gamma0  c0_m_per_s (optional: Eq. 7 from E at the first T point)
     [thermal]       cp_J_per_kgK beta latent_heat_J_per_kg T_solidus_K T_liquidus_K T_ref_K
     [extensions.NAME]  coefficient = value ...   (see material.extensions.REGISTRY)
+    [network]       G_ref_MPa T_ref_K relaxation_time_ref_s activation_energy_kJ_per_mol
+                    decomposition_onset_K decomposition_end_K   (material/network.py)
+    [network.sources]  one string per [network] key: where its value comes from
 """
 
 from __future__ import annotations
@@ -83,6 +86,33 @@ class Thermal:
 
 
 @dataclass(frozen=True)
+class Network:
+    """The transient network beside Johnson–Cook (material/network.py). G_ref_Pa = 0 (the
+    default) switches it off; the other defaults are the estimates of the preset
+    ``table7_network``. sources: where each value comes from (TOML key -> text)."""
+
+    G_ref_Pa: float = 0.0
+    T_ref_K: float = 463.0
+    relaxation_time_ref_s: float = 0.01
+    activation_energy_J_per_mol: float = 60e3
+    decomposition_onset_K: float = 620.0
+    decomposition_end_K: float = 720.0
+    sources: dict[str, str] = field(default_factory=dict, compare=False)
+
+    @property
+    def active(self) -> bool:
+        return self.G_ref_Pa > 0.0
+
+
+# [network] key -> (Network field, factor from the key's unit to SI)
+NETWORK_KEYS = {"G_ref_MPa": ("G_ref_Pa", MPA), "T_ref_K": ("T_ref_K", 1.0),
+                "relaxation_time_ref_s": ("relaxation_time_ref_s", 1.0),
+                "activation_energy_kJ_per_mol": ("activation_energy_J_per_mol", 1e3),
+                "decomposition_onset_K": ("decomposition_onset_K", 1.0),
+                "decomposition_end_K": ("decomposition_end_K", 1.0)}
+
+
+@dataclass(frozen=True)
 class Material:
     name: str
     johnson_cook: JohnsonCook
@@ -90,6 +120,7 @@ class Material:
     eos: EquationOfState
     thermal: Thermal = Thermal()
     extensions: dict[str, dict[str, float]] = field(default_factory=dict)
+    network: Network = Network()
 
     @property
     def c0_m_per_s(self) -> float:
@@ -131,6 +162,11 @@ class Material:
         p[layout.N_E_POINTS] = k
         p[layout.E_T0: layout.E_T0 + k] = el.T_K
         p[layout.E_E0: layout.E_E0 + k] = el.E_Pa
+        net = self.network
+        p[layout.NET_G_REF: layout.NET_DECOMP_END + 1] = (
+            net.G_ref_Pa, net.T_ref_K, net.relaxation_time_ref_s,
+            net.activation_energy_J_per_mol, net.decomposition_onset_K,
+            net.decomposition_end_K)
         p[layout.EXTENSIONS_START:] = extensions.defaults()
         for name, coefs in self.extensions.items():
             for coef, value in coefs.items():
@@ -180,6 +216,25 @@ def validate(mat: Material, source: str = "parameters") -> None:
            th.latent_heat_J_per_kg)
     _check(th.T_liquidus_K > th.T_solidus_K, source, "thermal.T_liquidus_K",
            f"> T_solidus_K = {th.T_solidus_K}", th.T_liquidus_K)
+    net = mat.network
+    for key, (attr, _) in NETWORK_KEYS.items():
+        value = getattr(net, attr)
+        _check(isinstance(value, int | float) and math.isfinite(value), source,
+               f"network.{key}", "a finite number", value)
+    _check(net.G_ref_Pa >= 0, source, "network.G_ref_MPa", ">= 0 (0: no network)",
+           net.G_ref_Pa / MPA)
+    for key in ("T_ref_K", "relaxation_time_ref_s", "decomposition_onset_K"):
+        attr, factor = NETWORK_KEYS[key]
+        _check(getattr(net, attr) > 0, source, f"network.{key}", "> 0",
+               getattr(net, attr) / factor)
+    _check(net.activation_energy_J_per_mol >= 0, source, "network.activation_energy_kJ_per_mol",
+           ">= 0", net.activation_energy_J_per_mol / 1e3)
+    _check(net.decomposition_end_K > net.decomposition_onset_K, source,
+           "network.decomposition_end_K",
+           f"> decomposition_onset_K = {net.decomposition_onset_K}", net.decomposition_end_K)
+    for key, text in net.sources.items():
+        _check(key in NETWORK_KEYS and isinstance(text, str) and text.strip() != "", source,
+               f"network.sources.{key}", f"a text for one of {sorted(NETWORK_KEYS)}", text)
     for name, coefs in mat.extensions.items():
         _check(name in extensions.REGISTRY, source, f"extensions.{name}",
                f"one of {sorted(extensions.REGISTRY)}", name)
@@ -206,8 +261,9 @@ _REQUIRED = {"johnson_cook": _SECTIONS["johnson_cook"], "elasticity": _SECTIONS[
 def from_dict(doc: dict, source: str) -> Material:
     """Build and validate a Material from a parsed TOML document."""
     for key in doc:
-        _check(key in _SECTIONS or key in {"name", "description", "extensions", "derived"},
-               source, key, f"a table among {sorted(_SECTIONS)} or extensions", key)
+        _check(key in _SECTIONS or key in {"name", "description", "extensions", "network",
+                                           "derived"},
+               source, key, f"a table among {sorted(_SECTIONS)}, extensions or network", key)
     tables = {}
     for section, allowed in _SECTIONS.items():
         table = doc.get(section, {})
@@ -239,9 +295,28 @@ def from_dict(doc: dict, source: str) -> Material:
            "extensions", "tables [extensions.NAME]", ext)
     mat = Material(name=str(doc.get("name", Path(source).stem)), johnson_cook=jc,
                    elasticity=el, eos=eos, thermal=th,
-                   extensions={k: dict(v) for k, v in ext.items()})
+                   extensions={k: dict(v) for k, v in ext.items()},
+                   network=_network(doc.get("network", {}), source))
     validate(mat, source)
     return mat
+
+
+def _network(table: object, source: str) -> Network:
+    _check(isinstance(table, dict), source, "network", "a table", table)
+    assert isinstance(table, dict)
+    sources = table.get("sources", {})
+    _check(isinstance(sources, dict), source, "network.sources", "a table of texts", sources)
+    values = {}
+    for key, value in table.items():
+        if key == "sources":
+            continue
+        _check(key in NETWORK_KEYS, source, f"network.{key}",
+               f"one of {sorted(NETWORK_KEYS)} or sources", key)
+        _check(isinstance(value, int | float) and not isinstance(value, bool), source,
+               f"network.{key}", "a number", value)
+        attr, factor = NETWORK_KEYS[key]
+        values[attr] = float(value) * factor
+    return Network(**values, sources={k: v for k, v in sources.items()})
 
 
 def _as_list(value: object) -> list:
@@ -309,6 +384,12 @@ def to_dict(mat: Material) -> dict:
     }
     if mat.extensions:
         doc["extensions"] = {k: dict(v) for k, v in mat.extensions.items()}
+    if mat.network != Network():
+        net = {key: getattr(mat.network, attr) / factor
+               for key, (attr, factor) in NETWORK_KEYS.items()}
+        if mat.network.sources:
+            net["sources"] = dict(mat.network.sources)
+        doc["network"] = net
     return doc
 
 
