@@ -147,7 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--all", action="store_true",
                    help="every test of the table on Dask: DIR/testN, DIR/table6.md")
     p.add_argument("--model", default=None,
-                   help="the plate's material set (default table7; a preset or TOML path)")
+                   help="the plate's material: jc (Table 7, the default), extended (Table 7 "
+                        "plus the transient network, table7_network), or a preset or TOML "
+                        "path")
     p.add_argument("--workers", type=int, default=None,
                    help="with --all: LocalCluster workers (default: one per core; 0: no Dask)")
     p.add_argument("--scheduler", default=None,

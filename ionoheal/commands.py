@@ -271,7 +271,9 @@ def cmd_impact(args: argparse.Namespace) -> int:
                          "own materials")
     if (args.workers is not None or args.scheduler is not None) and not args.all:
         raise InputError("impact: --workers and --scheduler go with --all")
-    model = args.model or "table7"
+    from sph_impact.sweep import plate_material  # noqa: PLC0415
+
+    model = plate_material(args.model or "jc")
     if args.all:
         return _impact_sweep(args, model)
     if args.case is not None:

@@ -169,7 +169,9 @@ def table6_section(rec: dict) -> list[Block]:
                 "exit melt zone, simulated [mm]", "melt zone difference [%]", "v_out [km/s]",
                 "energy balance [%]"], rows),
         Para(f"Healing outcomes matched: {rec['matched']} of {rec['count']}. The extended "
-             "model (a melt with elastic memory) is not built: only the baseline is shown. "
+             "model (Table 7 plus a transient network, a melt with elastic memory: "
+             "ionoheal impact --model table7_network) is not run by this command, its "
+             "parameters not yet fixed against the tensile data: only the baseline is shown. "
              "Limits: the projectile is rigid, the plate has no decomposition or mass loss "
              "by vaporization, and the verdict of test 1 changes with the spacing "
              "(docs/healing.md, Resolution)."),

@@ -84,7 +84,7 @@ def explain(run_dir: str | Path) -> Explanation:
     r = np.hypot(xy[:, 0], xy[:, 1])
     rim = held[r < wall + RIM_SPACINGS * dx]
     p = state.materials[state.mat[rim]]
-    s = state.s[rim]
+    s = state.stress_deviator[rim]
     vm = np.sqrt(1.5 * np.einsum("nij,nij->n", s, s))
     E = np.array([youngs_modulus(pk, T) for pk, T in zip(p, state.T[rim], strict=True)])
     molten = state.T[rim] >= p[:, layout.THETA_MELT]

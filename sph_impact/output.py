@@ -46,7 +46,7 @@ def write_vtu(path: Path, state: State) -> None:
     import meshio
 
     n = state.n
-    s = state.s
+    s = state.stress_deviator
     q = np.sqrt(1.5 * np.einsum("nij,nij->n", s, s))
     mesh = meshio.Mesh(
         points=state.x * 1e3,  # mm, as the case files
@@ -56,6 +56,7 @@ def write_vtu(path: Path, state: State) -> None:
             "pressure_MPa": state.p / 1e6, "von_mises_MPa": q / 1e6,
             "density_kg_m3": state.rho, "plastic_strain": state.eps_p,
             "body": state.body.astype(np.int32), "particle_id": state.pid.astype(np.int64),
+            "network_stretch": np.sqrt(np.linalg.eigvalsh(state.B)[:, -1]),
         },
     )
     with atomic_path(path) as tmp:

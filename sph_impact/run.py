@@ -70,7 +70,7 @@ def _fault(state: State, out_dir: Path, meta: dict, message: str) -> None:
 
 def check(state: State, out_dir: Path, meta: dict, balance_percent: float, limit: float
           ) -> None:
-    for name in ("x", "v", "rho", "e", "p", "s"):
+    for name in ("x", "v", "rho", "e", "p", "s", "s_net"):
         arr = getattr(state, name).reshape(state.n, -1)
         bad = np.flatnonzero(~np.all(np.isfinite(arr), axis=1))
         if bad.size:

@@ -18,8 +18,13 @@ from sph_impact import numerics as nm
 # Fields that belong to particles and are permuted together when particles are sorted.
 PARTICLE_FIELDS = (
     "x", "v", "a", "v_hold", "hold", "x_ref", "m", "rho", "e", "e_th", "eps_p", "w_p", "p",
-    "cs", "T", "s", "R", "mat", "body", "pid", "k_contact", "mu_max", "av_switch",
+    "cs", "T", "s", "R", "mat", "body", "pid", "k_contact", "mu_max", "av_switch", "B",
+    "s_net",
 )
+# Fields a checkpoint may lack (written by a build without them), with their initial value:
+# the network's conformation I and stress 0, what a material without a network keeps.
+OPTIONAL_FIELDS = {"B": lambda n: np.tile(np.eye(3), (n, 1, 1)),
+                   "s_net": lambda n: np.zeros((n, 3, 3))}
 
 
 @dataclass
@@ -53,7 +58,7 @@ class State:
     p: np.ndarray  # pressure [Pa]
     cs: np.ndarray  # longitudinal sound speed sqrt(c_eos^2 + 4G/3rho) [m/s]
     T: np.ndarray  # temperature [K]
-    s: np.ndarray  # deviatoric Cauchy stress [Pa]
+    s: np.ndarray  # deviatoric Cauchy stress of the Johnson–Cook branch [Pa]
     R: np.ndarray  # Monaghan artificial stress / rho^2 [Pa m^6/kg^2]
     mat: np.ndarray  # int32 row of ``materials``
     body: np.ndarray  # int32 index of the body in the case
@@ -61,6 +66,8 @@ class State:
     k_contact: np.ndarray  # penalty stiffness of the particle against rigid surfaces [N/m]
     mu_max: np.ndarray  # largest viscous mu_ij of the particle (time step limit) [m/s]
     av_switch: np.ndarray  # Balsara factor in [0, 1] on the particle's artificial viscosity
+    B: np.ndarray  # conformation of the transient network (material/network.py); I without
+    s_net: np.ndarray  # the network's deviatoric Cauchy stress [Pa], beside s; 0 without
     # shared data
     materials: np.ndarray  # (n_materials, PACKED_SIZE)
     h: float
@@ -100,6 +107,11 @@ class State:
     @property
     def r_contact(self) -> float:
         return float(self.num[nm.R_PARTICLE])
+
+    @property
+    def stress_deviator(self) -> np.ndarray:
+        """The whole deviatoric Cauchy stress, s + s_net (n, 3, 3) [Pa]."""
+        return self.s + self.s_net
 
     def permute(self, order: np.ndarray) -> None:
         """Reorder every particle field by ``order`` (np.take along the particle axis: 4-5x
@@ -151,7 +163,7 @@ def allocate(n: int, materials: np.ndarray, h: float, dx: float, kernel: int) ->
         x_ref=z((n, 3)), m=z(n), rho=z(n), e=z(n), e_th=z(n), eps_p=z(n), w_p=z(n), p=z(n),
         cs=z(n), T=z(n), s=z((n, 3, 3)), R=z((n, 3, 3)), mat=z(n, np.int32),
         body=z(n, np.int32), pid=np.arange(n, dtype=np.int64), k_contact=z(n), mu_max=z(n),
-        av_switch=np.ones(n),
+        av_switch=np.ones(n), B=OPTIONAL_FIELDS["B"](n), s_net=OPTIONAL_FIELDS["s_net"](n),
         materials=np.ascontiguousarray(materials), h=h, dx=dx, kernel=kernel,
     )
 
@@ -191,7 +203,9 @@ def to_arrays(state: State) -> dict[str, np.ndarray]:
 def from_arrays(arrays: dict[str, np.ndarray]) -> State:
     """Inverse of :func:`to_arrays`."""
     sc = arrays["scalars"]
-    fields = {name: np.array(arrays[name]) for name in PARTICLE_FIELDS}
+    n = len(arrays["x"])
+    fields = {name: np.array(arrays[name]) if name in arrays else OPTIONAL_FIELDS[name](n)
+              for name in PARTICLE_FIELDS}
     state = State(**fields, materials=np.array(arrays["materials"]), h=float(sc[0]),
                   dx=float(sc[1]), kernel=int(sc[2]), num=np.array(arrays["num"]),
                   walls=np.array(arrays["walls"]), omega_contact=float(sc[9]),

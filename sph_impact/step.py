@@ -5,6 +5,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from material import layout
 from sph_impact import contact, equations, integrator, neighbours, strength, viscosity
 from sph_impact import numerics as nm
 from sph_impact.state import State
@@ -47,10 +48,15 @@ def _step(state: State, dt: float) -> None:
 def initialize(state: State) -> None:
     """Pressure, sound speed and a^0 of the initial state (before the first step)."""
     strength.initial_state(state.materials, state.mat, state.rho, state.e, state.s, state.T,
-                           state.p, state.cs, state.R, state.num)
+                           state.p, state.cs, state.R, state.num, state.B, state.s_net)
     neighbours.update(state, force=True)
     internal_forces(state)
     contact.apply(state, state.walls, 0.0, 0.0, state.r_contact)
+
+
+def has_network(state: State) -> bool:
+    """Whether a material of the run has a transient network (material/network.py)."""
+    return bool(np.any(state.materials[:, layout.NET_G_REF] > 0.0))
 
 
 def viscosity_switch(state: State) -> np.ndarray | None:
@@ -85,7 +91,7 @@ def stress_update(state: State, dt: float) -> None:
     sc = state.scratch
     strength.update(state.materials, state.mat, state.rho, state.s, state.eps_p, state.e,
                     state.e_th, state.w_p, state.p, state.T, state.cs, state.R, sc["G"],
-                    sc["heat"], sc["work_as"], dt, state.num)
+                    sc["heat"], sc["work_as"], dt, state.num, state.B, state.s_net)
 
 
 def internal_forces(state: State, v: np.ndarray | None = None) -> None:
@@ -95,8 +101,12 @@ def internal_forces(state: State, v: np.ndarray | None = None) -> None:
     step's sweep 1, which refills it (48 bytes a particle fewer at the peak)."""
     sc = state.scratch
     G = _scratch(state, "G", (state.n, 3, 3))
+    s = state.s
+    if has_network(state):  # the forces take the whole deviator: Johnson–Cook and network
+        s = _scratch(state, "s_total", (state.n, 3, 3))
+        np.add(state.s, state.s_net, out=s)
     equations.forces(sc["offsets"], sc["nbr"], sc["slabs"], state.x,
                      state.v if v is None else v, state.m, state.rho, state.cs,
-                     state.s, state.p, state.R, state.av_switch, state.h, state.kernel,
+                     s, state.p, state.R, state.av_switch, state.h, state.kernel,
                      state.num, state.period,
                      G.reshape(state.n, 9), state.a)

@@ -25,6 +25,15 @@ from sph_impact.run import run_case
 # The single-test default (ten through, docs/sph.md) costs 10-30x more per test.
 SWEEP_SPACING_MM = 0.4
 MELT_ZONE_KEY = "exit_melt_zone_diameter_mm"  # the observation column of impact_tests.csv
+# The plate models by the names of the healing comparison: the paper's Johnson–Cook (Table 7)
+# and the extended model, Table 7 plus the transient network (material/network.py).
+PLATE_MODELS = {"jc": "table7", "extended": "table7_network"}
+
+
+def plate_material(model: str) -> str:
+    """The material set of a plate model: a name of PLATE_MODELS, else the name itself
+    (a preset, an SPH material or a TOML path)."""
+    return PLATE_MODELS.get(model, model)
 
 
 def run_directory(out_dir: str | Path, test: int) -> Path:

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from material import params
+from material.network import free_energy
 from sph_impact import paper_test_case, run_case
 from sph_impact.bodies import build_state
 from sph_impact.case import Body, ImpactCase, Numerics, resolve_material
@@ -227,3 +228,45 @@ def test_table7_is_loadable_with_pe_hugoniot() -> None:
     t7 = params.load("table7")
     assert pe.c0_m_per_s == 2901.0 and pe.eos.s == 1.481 and pe.eos.gamma0 == 1.644
     assert dataclasses.replace(pe, eos=t7.eos, name=t7.name) == t7
+
+
+def _sheared_melt(material: str) -> tuple[float, float, float, float]:
+    """A free 4 mm block of ``material`` at 450 K sheared at 5000 1/s for 30 us at 0.5 mm:
+    (kinetic energy at the start, at the end, the network's stored energy at the end, the
+    change of kinetic plus internal energy) [J]."""
+    mat = resolve_material(material, None, "test", "material")
+    case = ImpactCase("shear", 0.5e-3, 30e-6, (Body("b", "box", mat, size_m=(4e-3, 4e-3, 4e-3),
+                                                     temperature_K=450.0),), analysis="none")
+    st = build_state(case)
+    st.v[:, 0] = 5000.0 * st.x[:, 1]
+    initialize(st)
+
+    def energy() -> tuple[float, float]:
+        v = velocity_at_step(st) if st.step else st.v
+        kinetic = 0.5 * float(np.sum(st.m * np.sum(v * v, axis=1)))
+        return kinetic, kinetic + float(st.m @ st.e)
+
+    kinetic0, total0 = energy()
+    while st.t < case.end_time_s:
+        step(st, time_step(st, st.omega_contact))
+    kinetic1, total1 = energy()
+    p = mat.packed()
+    stored = sum(m / r * free_energy(p, b, T) for m, r, b, T in zip(st.m, st.rho, st.B, st.T,
+                                                                      strict=True))
+    return kinetic0, kinetic1, stored, total1 - total0
+
+
+def test_a_sheared_melt_with_a_network_stores_its_energy_and_conserves_the_total() -> None:
+    """Above theta_melt Johnson–Cook carries nothing: without the network a sheared block
+    keeps its kinetic energy; with it (table7_network) the network brakes the shear and
+    stores about 30 % of it, and kinetic plus internal energy (the network's work booked in
+    e) are conserved as well as without it."""
+    k0, k1, stored, drift = _sheared_melt("table7_network")
+    k0_jc, k1_jc, stored_jc, drift_jc = _sheared_melt("table7")
+    assert stored_jc == 0.0 and k1_jc > 0.95 * k0_jc
+    assert stored > 0.2 * k0 and k1 < 0.8 * k0  # the network acts
+    # the scheme's drift, -0.17 % of the kinetic energy at 0.5 mm (-0.05 % at 0.25 mm) with
+    # and without the network; the network changes it by 0.008 %, where a missing term in
+    # its energy would change it by its 30 % share
+    assert abs(drift) < 2.5e-3 * k0
+    assert abs(drift / k0 - drift_jc / k0_jc) < 2e-4

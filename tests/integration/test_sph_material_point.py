@@ -32,6 +32,8 @@ import pytest
 
 from material import layout, params
 from material.elasticity import moduli
+from material.network import conformation_path, free_energy, relaxation_time
+from material.network import modulus as network_modulus
 from material.params import EquationOfState
 from material.point import PointCurve, uniaxial_curve
 from material.thermal import energy_from_temperature
@@ -81,7 +83,7 @@ def _sph_uniaxial(mat: params.Material, rate_per_s: float, strain: np.ndarray) -
         G = (np.diag([rate_per_s, x, x]) * trial["rho"][0])[None]  # G = rho L
         update(materials, which, trial["rho"], trial["s"], trial["eps_p"], trial["e"],
                trial["e_th"], trial["w_p"], trial["p"], trial["T"], trial["cs"], trial["R"],
-               G, no_heat, no_work, dt, num)
+               G, no_heat, no_work, dt, num, np.eye(3)[None].copy(), np.zeros((1, 3, 3)))
         axial = trial["s"][0, 0, 0] - trial["p"][0]
         return trial, trial["s"][0, 1, 1] - trial["p"][0], axial
 
@@ -174,3 +176,51 @@ def test_sph_rate_dependent_modulus_scales_the_shear_modulus_not_the_eos() -> No
     plain = _sph_uniaxial(_comparable(None), rate, strain)
     # the term acts: G x 1.36, the slope x 1.32
     assert sph.stress_Pa[-1] / plain.stress_Pa[-1] - 1 > 0.2
+
+
+# ------------------------------------------------------------------ the transient network
+
+
+def test_a_molten_particle_carries_the_network_stress_and_books_its_energy() -> None:
+    """One particle of table7_network above theta_melt (Johnson–Cook carries nothing there),
+    sheared at Weissenberg number 1 through strength.update: its deviator is the network's
+    of the material point (network.conformation_path, the same update), and its internal
+    energy gains the stress work, which equals the network's stored energy plus its
+    dissipation, (G_N / 2 lambda) (tr B + tr B^-1 - 6), to the splitting's O(dt^2)."""
+    mat = params.load("table7_network")
+    p = mat.packed()
+    T_K = 500.0
+    lam, G_N = relaxation_time(p, T_K), network_modulus(p, T_K)
+    rate, steps = 1.0 / lam, 400
+    dt = 2.0 * lam / steps
+    L = np.zeros((3, 3))
+    L[0, 1] = rate
+    rho = p[layout.RHO]
+    one = lambda v=0.0: np.full(1, float(v))  # noqa: E731
+    st = dict(rho=one(rho), s=np.zeros((1, 3, 3)), eps_p=one(), e=one(),
+              e_th=one(energy_from_temperature(p, T_K)), w_p=one(), p=one(), T=one(T_K),
+              cs=one(), R=np.zeros((1, 3, 3)))
+    B, s_net = np.eye(3)[None].copy(), np.zeros((1, 3, 3))
+    num = nm.pack(alpha=0.0, beta=0.0, eta=0.0, as_eps=0.0, as_n=4.0, w_dx=1.0, friction=0.0,
+                  cfl=0.3, r_particle=1.0, av_switch=False)
+    e0 = st["e"][0]
+    dissipated, last = 0.0, 0.0
+    for _ in range(steps):
+        update(p[None, :].copy(), np.zeros(1, np.int32), st["rho"], st["s"], st["eps_p"],
+               st["e"], st["e_th"], st["w_p"], st["p"], st["T"], st["cs"], st["R"],
+               (L * rho)[None], one(), one(), dt, num, B, s_net)
+        Bk = B[0]
+        rate_d = G_N / (2 * lam) * (np.trace(Bk) + np.trace(np.linalg.inv(Bk)) - 6.0)
+        dissipated += 0.5 * dt * (last + rate_d)
+        last = rate_d
+    point_B, point_s = conformation_path(p, np.repeat(L[None], steps, axis=0), dt,
+                                         np.full(steps, T_K), np.eye(3))
+    assert st["T"][0] == T_K and np.all(st["s"] == 0.0)  # molten: no JC stress, no heat
+    # the same update; L = (rho L) / rho differs from L in the last bit
+    assert np.allclose(B[0], point_B[-1], rtol=1e-12, atol=1e-15)
+    assert np.allclose(s_net[0], point_s[-1], rtol=1e-12, atol=1e-15 * G_N)
+    stored = free_energy(p, B[0], T_K)
+    work = (st["e"][0] - e0) * rho
+    # tolerance: 1e-4 of the work, against the splitting's (dt / lambda)^2 = 2.5e-5
+    assert work == pytest.approx(stored + dissipated, rel=1e-4)
+    assert dissipated > 0.3 * work  # at Wi = 1 a good part is dissipated: the test has teeth
