@@ -94,6 +94,7 @@ class ImpactSettings:
     spacing_mm: float = 0.4
     end_us: float | None = None  # None: the stop rule's own limit (300 us)
     tests: tuple[int, ...] = (1, 2, 3, 4, 5, 6)
+    extended: bool = False  # the same tests with the extended model too (Table 7 + network)
 
 
 @dataclass(frozen=True)
@@ -342,21 +343,19 @@ def step_impact(ctx: Context) -> dict:
     results = impact_sweep(ctx.runner, out, tests, s.spacing_mm, "table7", s.end_us, None)
     source = f"SPH, table7, spacing {s.spacing_mm:g} mm"
     sweep.write_sweep(out, tests, results, source)
-    rows = []
-    for t in tests:
-        r = results[t.test]
-        measured_zone = sweep.measured_melt_zone(t)
-        rows.append({
-            "test": t.test, "velocity_km_s": t.velocity_km_s, "thickness_mm": t.thickness_mm,
-            "healed_measured": t.healed, "healed_simulated": bool(r["healed"]),
-            "match": bool(r["healed"]) == t.healed, "closure_time_us": r.get("closure_time_us"),
-            "stop": r.get("stop"), "end_time_us": r["end_time_us"],
-            "melt_zone_measured_mm": measured_zone,
-            "melt_zone_simulated_mm": r[sweep.MELT_ZONE_KEY],
-            "melt_zone_difference_pct": _pct(r[sweep.MELT_ZONE_KEY], measured_zone),
-            "v_out_km_s": r["v_out_km_s"], "particles": r["particles"],
-            "energy_balance_pct": r["energy"]["balance_error_percent"],
-            "plate_mass_lost_mg": r.get("plate_mass_lost_mg")})
+    rows = _impact_rows(tests, results)
+    extended = None
+    if s.extended:
+        model = sweep.plate_material("extended")
+        ctx.say(f"impact: the same tests with the extended model ({model})")
+        ext_out = out / "extended"
+        ext_out.mkdir(exist_ok=True)
+        ext = impact_sweep(ctx.runner, ext_out, tests, s.spacing_mm, model, s.end_us, None)
+        sweep.write_sweep(ext_out, tests, ext, f"SPH, {model}, spacing {s.spacing_mm:g} mm")
+        ext_rows = _impact_rows(tests, ext)
+        extended = {"model": model, "rows": ext_rows, "matched": sum(r["match"]
+                                                                     for r in ext_rows),
+                    "count": len(ext_rows), "figures": [_rel(ctx, ext_out / "open_area.png")]}
     paper8 = []
     for p in read_paper_sph_results():
         if p.test in results:
@@ -373,7 +372,29 @@ def step_impact(ctx: Context) -> dict:
             "tests_source": IMPACT_TESTS_SOURCE, "rows": rows,
             "matched": sum(r["match"] for r in rows), "count": len(rows), "table8": paper8,
             "figures": [_rel(ctx, out / "open_area.png")],
-            "sections": [x for x in sections if x is not None]}
+            "sections": [x for x in sections if x is not None], "extended": extended}
+
+
+def _impact_rows(tests: list, results: dict[int, dict]) -> list[dict]:
+    """Table 6's rows: each test's measured outcome and melt zone beside the run's."""
+    from sph_impact import sweep  # noqa: PLC0415
+
+    rows = []
+    for t in tests:
+        r = results[t.test]
+        measured_zone = sweep.measured_melt_zone(t)
+        rows.append({
+            "test": t.test, "velocity_km_s": t.velocity_km_s, "thickness_mm": t.thickness_mm,
+            "healed_measured": t.healed, "healed_simulated": bool(r["healed"]),
+            "match": bool(r["healed"]) == t.healed, "closure_time_us": r.get("closure_time_us"),
+            "stop": r.get("stop"), "end_time_us": r["end_time_us"],
+            "melt_zone_measured_mm": measured_zone,
+            "melt_zone_simulated_mm": r[sweep.MELT_ZONE_KEY],
+            "melt_zone_difference_pct": _pct(r[sweep.MELT_ZONE_KEY], measured_zone),
+            "v_out_km_s": r["v_out_km_s"], "particles": r["particles"],
+            "energy_balance_pct": r["energy"]["balance_error_percent"],
+            "plate_mass_lost_mg": r.get("plate_mass_lost_mg")})
+    return rows
 
 
 def _last_section(ctx: Context, run_dir: Path) -> dict | None:

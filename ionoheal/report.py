@@ -149,13 +149,34 @@ def table8_section(rec: dict) -> list[Block]:
     ]
 
 
-def table6_section(rec: dict) -> list[Block]:
-    rows = [[str(r["test"]), general(r["velocity_km_s"], 3), general(r["thickness_mm"], 3),
+TABLE6_HEADER = ["test", "v [km/s]", "plate [mm]", "healed, measured", "healed, simulated",
+                 "closure [µs]", "stop", "exit melt zone, measured [mm]",
+                 "exit melt zone, simulated [mm]", "melt zone difference [%]", "v_out [km/s]",
+                 "energy balance [%]"]
+
+
+def _table6_rows(rows: list[dict]) -> list[list[str]]:
+    return [[str(r["test"]), general(r["velocity_km_s"], 3), general(r["thickness_mm"], 3),
              yes_no(r["healed_measured"]), yes_no(r["healed_simulated"]),
              fixed(r["closure_time_us"], 1), f"{r['stop']} at {fixed(r['end_time_us'], 0)} µs",
              fixed(r["melt_zone_measured_mm"], 1), fixed(r["melt_zone_simulated_mm"], 2),
              fixed(r["melt_zone_difference_pct"], 0, sign=True), fixed(r["v_out_km_s"], 2),
-             fixed(r["energy_balance_pct"], 2, sign=True)] for r in rec["rows"]]
+             fixed(r["energy_balance_pct"], 2, sign=True)] for r in rows]
+
+
+def table6_section(rec: dict) -> list[Block]:
+    ext = rec.get("extended")
+    if ext is None:
+        extended_text = ("The extended model (Table 7 plus a transient network, a melt with "
+                         "elastic memory: ionoheal impact --model extended) is not run with "
+                         "these settings ([impact] extended): only the baseline is shown. ")
+    else:
+        extended_text = (f"The extended model ({ext['model']}: Table 7 plus a transient "
+                         "network, a melt with elastic memory) matches "
+                         f"{ext['matched']} of {ext['count']}, in the second table; its "
+                         "network values are literature estimates, not fixed against the "
+                         "tensile data, and Johnson–Cook is not refitted with it "
+                         "(docs/healing.md, The extended model). ")
     blocks: list[Block] = [
         Para(f"Impact tests of {rec['tests_source']} (the paper's Table 1 and Table 6, the "
              f"exit melt zones of §3.1) against the SPH baseline: Table 7 Johnson–Cook with its "
@@ -164,20 +185,20 @@ def table6_section(rec: dict) -> list[Block]:
              "mm spacing, each run past perforation until its hole has stayed closed or "
              "stopped changing, or its end time (docs/healing.md). Healed = no open path "
              "through the plate at the particles' resolution."),
-        _table(["test", "v [km/s]", "plate [mm]", "healed, measured", "healed, simulated",
-                "closure [µs]", "stop", "exit melt zone, measured [mm]",
-                "exit melt zone, simulated [mm]", "melt zone difference [%]", "v_out [km/s]",
-                "energy balance [%]"], rows),
-        Para(f"Healing outcomes matched: {rec['matched']} of {rec['count']}. The extended "
-             "model (Table 7 plus a transient network, a melt with elastic memory: "
-             "ionoheal impact --model table7_network) is not run by this command, its "
-             "parameters not yet fixed against the tensile data: only the baseline is shown. "
-             "Limits: the projectile is rigid, the plate has no decomposition or mass loss "
+        _table(TABLE6_HEADER, _table6_rows(rec["rows"])),
+        Para(f"Healing outcomes matched by the baseline: {rec['matched']} of {rec['count']}. "
+             + extended_text
+             + "Limits: the projectile is rigid, the plate has no decomposition or mass loss "
              "by vaporization, and the verdict of test 1 changes with the spacing "
              "(docs/healing.md, Resolution)."),
         Figure(rec["figures"][0], "Open line-of-sight area and throat radius of the hole "
-               "against time, each test."),
+               "against time, each test, baseline."),
     ]
+    if ext is not None:
+        blocks += [Para(f"The extended model, {ext['model']}:"),
+                   _table(TABLE6_HEADER, _table6_rows(ext["rows"])),
+                   Figure(ext["figures"][0], "Open line-of-sight area and throat radius of "
+                          "the hole against time, each test, extended model.")]
     blocks += [Figure(s["figure"], f"Test {s['test']}: section through the shot line at "
                       "the run's end.") for s in rec["sections"]]
     return blocks

@@ -35,10 +35,12 @@ from material import layout
 
 R_GAS = 8.314462618  # J/(mol K)
 
-# Taylor degree of exp(A) after scaling ||A|| to at most 1/4: the remainder is below
-# 0.25^11 / 11! = 6e-15, rounding level.
-_EXPM_DEGREE = 10
+# exp(A): scaled to ||A|| <= 1/4, then the Taylor polynomial of the lowest degree k whose
+# remainder bound x^(k+1) / (k+1)! is below rounding (2^-53): 10 at the bound, 5 at 1e-3,
+# which most steps of a long run see (the SPH step keeps dt |L| small)
+_EXPM_MAX_DEGREE = 10
 _EXPM_NORM = 0.25
+_EXPM_EPS = 2.0 ** -53
 
 
 @njit(cache=True)
@@ -89,11 +91,16 @@ def expm_into(A, out, t1, t2):
     if norm > _EXPM_NORM:
         squarings = int(np.ceil(np.log2(norm / _EXPM_NORM)))
     scale = 0.5 ** squarings
+    x = norm * scale
+    degree, term = 1, x * x / 2.0
+    while term > _EXPM_EPS and degree < _EXPM_MAX_DEGREE:
+        degree += 1
+        term *= x / (degree + 1)
     # Horner: out = I + X (I + X/2 (I + X/3 (...))), X = A scale
     for i in range(3):
         for j in range(3):
             out[i, j] = 1.0 if i == j else 0.0
-    for k in range(_EXPM_DEGREE, 0, -1):
+    for k in range(degree, 0, -1):
         f = scale / k
         for i in range(3):
             for j in range(3):

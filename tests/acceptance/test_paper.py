@@ -1,8 +1,8 @@
 """``ionoheal paper`` end to end on tiny settings: every step with the real FE model, SPH and
-Dask (five reference curves cut at 30 % strain, two impacts to 4 us, coarse Taylor bars),
-every section present, every number of the report traced to the run's records, the records
-against the files the steps wrote, the report in a browser, and a resume that recomputes
-nothing. About 3 minutes on two cores."""
+Dask (five reference curves cut at 30 % strain, two impacts to 4 us with each plate model,
+coarse Taylor bars), every section present, every number of the report traced to the run's
+records, the records against the files the steps wrote, the report in a browser, and a
+resume that recomputes nothing. About 3 minutes on two cores."""
 
 from __future__ import annotations
 
@@ -30,6 +30,7 @@ max_strain = 0.3
 spacing_mm = 0.75
 end_us = 4.0
 tests = [1, 3]
+extended = true
 [taylor]
 spacing_mm = 1.905
 fe_cells = 2
@@ -77,10 +78,16 @@ def test_the_records_hold_what_the_steps_wrote(tiny_run) -> None:
     stage2 = params.load(str(out / "stage2" / "parameters.toml"))
     a_row = next(r for r in _record(out, "stage2")["rows"] if r["key"] == "A_MPa")
     assert a_row["ours"] == pytest.approx(stage2.johnson_cook.A_Pa / 1e6, rel=1e-12)
-    for row in _record(out, "impact")["rows"]:
-        result = json.loads((out / "impact" / f"test{row['test']}" / "result.json").read_text())
-        assert (row["v_out_km_s"], row["healed_simulated"]) == (result["v_out_km_s"],
-                                                                result["healed"])
+    impact = _record(out, "impact")
+    for folder, rows in ((out / "impact", impact["rows"]),
+                         (out / "impact" / "extended", impact["extended"]["rows"])):
+        for row in rows:
+            result = json.loads((folder / f"test{row['test']}" / "result.json").read_text())
+            assert (row["v_out_km_s"], row["healed_simulated"]) == (result["v_out_km_s"],
+                                                                    result["healed"])
+    assert json.loads((out / "impact" / "extended" / "test1" / "result.json").read_text())[
+        "model"] == "table7_network"
+    assert "The extended model, table7_network:" in (out / "report.md").read_text()
     for row in _record(out, "taylor")["rows"]:
         bar = json.loads((out / "taylor" / f"v{row['velocity_m_s']:g}" / "result.json")
                          .read_text())
