@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit
 
 from material import layout
+from material.linalg3 import det, mul_into
 
 R_GAS = 8.314462618  # J/(mol K)
 
@@ -75,13 +76,6 @@ def relaxation_time(p, T):
 
 
 @njit(cache=True)
-def _mul_into(a, b, out):
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
-
-
-@njit(cache=True)
 def expm_into(A, out, t1, t2):
     """exp(A) of a 3 x 3 matrix into out (scaling and squaring, Taylor); t1, t2 scratch."""
     norm = 0.0
@@ -105,12 +99,12 @@ def expm_into(A, out, t1, t2):
         for i in range(3):
             for j in range(3):
                 t1[i, j] = A[i, j] * f
-        _mul_into(t1, out, t2)
+        mul_into(t1, out, t2)
         for i in range(3):
             for j in range(3):
                 out[i, j] = t2[i, j] + (1.0 if i == j else 0.0)
     for _ in range(squarings):
-        _mul_into(out, out, t2)
+        mul_into(out, out, t2)
         out[:, :] = t2
 
 
@@ -135,7 +129,7 @@ def update_conformation(p, B, L, dt, T, out, work):
         for j in range(3):
             t1[i, j] = dt * L[i, j]
     expm_into(t1, F, t2, out)
-    _mul_into(F, B1, t1)
+    mul_into(F, B1, t1)
     for i in range(3):  # t2 = F B1 F^T, symmetric to the last bit (rounding is not)
         for j in range(i, 3):
             t2[i, j] = t1[i, 0] * F[j, 0] + t1[i, 1] * F[j, 1] + t1[i, 2] * F[j, 2]
@@ -158,10 +152,7 @@ def stress_into(p, B, T, out):
 @njit(cache=True)
 def free_energy(p, B, T):
     """psi = G_N / 2 (tr B - 3 - ln det B) [J/m3]: zero at B = I, positive otherwise."""
-    det = (B[0, 0] * (B[1, 1] * B[2, 2] - B[1, 2] * B[2, 1])
-           - B[0, 1] * (B[1, 0] * B[2, 2] - B[1, 2] * B[2, 0])
-           + B[0, 2] * (B[1, 0] * B[2, 1] - B[1, 1] * B[2, 0]))
-    return 0.5 * modulus(p, T) * (B[0, 0] + B[1, 1] + B[2, 2] - 3.0 - np.log(det))
+    return 0.5 * modulus(p, T) * (B[0, 0] + B[1, 1] + B[2, 2] - 3.0 - np.log(det(B)))
 
 
 @njit(cache=True)
