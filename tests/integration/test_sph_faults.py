@@ -106,3 +106,20 @@ def test_fault_stops_the_run_with_a_message_and_a_checkpoint(tmp_path, monkeypat
         assert "particle 7:" in message
     assert (tmp_path / "fault_checkpoint.npz").is_file()
     assert not list(tmp_path.glob("*.tmp"))  # atomic writes leave no partial files
+
+
+def test_a_checkpoint_without_the_network_fields_reads_as_no_network() -> None:
+    """A checkpoint written without B and s_net (a build before the network) is read with
+    the conformation I and zero network stress, what a material without a network keeps."""
+    from sph_impact.bodies import build_state
+    from sph_impact.state import from_arrays, to_arrays
+
+    al = resolve_material("al2024_t351", None, "test", "material")
+    st = build_state(ImpactCase("blob", 1e-3, 1e-6, (Body("b", "box", al,
+                                                            size_m=(3e-3, 3e-3, 3e-3)),),
+                                analysis="none"))
+    arrays = {k: v for k, v in to_arrays(st).items() if k not in ("B", "s_net")}
+    back = from_arrays(arrays)
+    assert np.array_equal(back.B, np.tile(np.eye(3), (st.n, 1, 1)))
+    assert np.array_equal(back.s_net, np.zeros((st.n, 3, 3)))
+    assert np.array_equal(back.x, st.x)
