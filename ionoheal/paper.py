@@ -32,6 +32,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import subprocess
 import sys
 import time
 import tomllib
@@ -489,6 +490,25 @@ STEPS: tuple[tuple[str, Callable[[Context], dict], tuple[str, ...], str | None],
 )
 
 
+# The steps that run the SPH solver, whose kernels sph_impact.warmup compiles beforehand.
+SPH_STEPS = ("impact", "taylor")
+
+
+def _start_warmup() -> subprocess.Popen:
+    """``python -m sph_impact.warmup`` in the background, its output discarded: a failure
+    there costs only the time it would have saved, and the step that then compiles the
+    kernels itself reports any real fault."""
+    return subprocess.Popen([sys.executable, "-m", "sph_impact.warmup"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _finish_warmup(process: subprocess.Popen, say: Callable[[str], None]) -> None:
+    """Wait for the warm-up, which the SPH steps would otherwise race to repeat."""
+    if process.poll() is None:
+        say("waiting for the SPH kernels to compile (sph_impact.warmup)")
+    process.wait()
+
+
 def step_key(name: str, settings: PaperSettings, keys: dict[str, str]) -> str:
     """The hash of what a step's result depends on: its settings, the keys of the steps it
     builds on, the code."""
@@ -523,9 +543,8 @@ def run_paper(out: Path, settings: PaperSettings, *, workers: int | None = None,
               scheduler: str | None = None, resume: bool = False, quiet: bool = False,
               command: str = "ionoheal paper") -> int:
     """Run the chain into ``out`` and write the report; the exit status (module docstring)."""
-    from calibration.forward import ForwardError, ForwardRunner  # noqa: PLC0415
+    from calibration.forward import ForwardRunner  # noqa: PLC0415
     from ionoheal import report  # noqa: PLC0415
-    from sph_impact import SimulationFaultError  # noqa: PLC0415
 
     out = Path(out).resolve()
     if (out / MANIFEST).exists() and not resume:
@@ -539,41 +558,62 @@ def run_paper(out: Path, settings: PaperSettings, *, workers: int | None = None,
     atomic_write_text(out / MANIFEST, json.dumps(manifest, indent=2) + "\n")
     say(f"settings {settings.name}, into {out}")
     keys: dict[str, str] = {}
-    status = 0
-    with ForwardRunner(out / "cache", scheduler=scheduler, n_workers=workers,
-                       progress=not quiet, log_path=out / "forward-log.jsonl") as runner:
-        ctx = Context(out, settings, runner, say)
-        for name, function, _deps, _section in STEPS:
-            keys[name] = key = step_key(name, settings, keys)
-            record_path = out / name / RECORD
-            record = _read_record(record_path, key) if resume else None
-            if record is not None:
-                say(f"{name}: done before (key {key}), read back")
-                ctx.records[name] = record
-                manifest["steps"][name] = {"key": key, "status": "read back"}
-                continue
-            say(f"{name}: running")
-            start = time.monotonic()
-            try:
-                record = function(ctx)
-            except (ForwardError, SimulationFaultError) as exc:
-                say(f"{name}: FAILED: {exc}")
-                manifest["steps"][name] = {"key": key, "status": "failed", "error": str(exc)}
-                status = 1
-                break
-            except KeyboardInterrupt:
-                say(f"{name}: interrupted; ionoheal paper --resume continues from here")
-                manifest["steps"][name] = {"key": key, "status": "interrupted"}
-                status = 130
-                break
-            wall_s = time.monotonic() - start
-            record["wall_s"] = wall_s
-            ctx.records[name] = record
-            atomic_write_text(record_path, json.dumps({"key": key, "step": name,
-                                                       "record": record}, indent=2) + "\n")
-            manifest["steps"][name] = {"key": key, "status": "computed", "wall_s": wall_s}
-            say(f"{name}: done in {wall_s:.0f} s")
+    for name, *_ in STEPS:
+        keys[name] = step_key(name, settings, keys)
+    done = {name: _read_record(out / name / RECORD, keys[name]) if resume else None
+            for name in keys}
+    # the local cluster's workers share this machine's kernel cache: compile the SPH kernels
+    # there beside the calibration when an SPH step is to run (sph_impact/warmup.py)
+    warmup = (_start_warmup() if scheduler is None
+              and any(n in done and done[n] is None for n in SPH_STEPS) else None)
+    try:
+        with ForwardRunner(out / "cache", scheduler=scheduler, n_workers=workers,
+                           progress=not quiet, log_path=out / "forward-log.jsonl") as runner:
+            ctx = Context(out, settings, runner, say)
+            status = _run_steps(ctx, keys, done, manifest, warmup)
+    finally:
+        if warmup is not None and warmup.poll() is None:  # the chain stopped before the SPH
+            warmup.kill()
+            warmup.wait()
     atomic_write_text(out / MANIFEST, json.dumps(manifest, indent=2) + "\n")
     files = report.write_report(out, settings, ctx.records, manifest)
     say("wrote " + ", ".join(str(f) for f in files))
     return status
+
+
+def _run_steps(ctx: Context, keys: dict[str, str], done: dict[str, dict | None],
+               manifest: dict, warmup: subprocess.Popen | None) -> int:
+    """Each step computed or read back, its record stored; the exit status."""
+    from calibration.forward import ForwardError  # noqa: PLC0415
+    from sph_impact import SimulationFaultError  # noqa: PLC0415
+
+    for name, function, _deps, _section in STEPS:
+        key, record = keys[name], done[name]
+        if name in SPH_STEPS and warmup is not None:
+            _finish_warmup(warmup, ctx.say)
+            warmup = None
+        if record is not None:
+            ctx.say(f"{name}: done before (key {key}), read back")
+            ctx.records[name] = record
+            manifest["steps"][name] = {"key": key, "status": "read back"}
+            continue
+        ctx.say(f"{name}: running")
+        start = time.monotonic()
+        try:
+            record = function(ctx)
+        except (ForwardError, SimulationFaultError) as exc:
+            ctx.say(f"{name}: FAILED: {exc}")
+            manifest["steps"][name] = {"key": key, "status": "failed", "error": str(exc)}
+            return 1
+        except KeyboardInterrupt:
+            ctx.say(f"{name}: interrupted; ionoheal paper --resume continues from here")
+            manifest["steps"][name] = {"key": key, "status": "interrupted"}
+            return 130
+        wall_s = time.monotonic() - start
+        record["wall_s"] = wall_s
+        ctx.records[name] = record
+        atomic_write_text(ctx.out / name / RECORD, json.dumps(
+            {"key": key, "step": name, "record": record}, indent=2) + "\n")
+        manifest["steps"][name] = {"key": key, "status": "computed", "wall_s": wall_s}
+        ctx.say(f"{name}: done in {wall_s:.0f} s")
+    return 0

@@ -154,3 +154,52 @@ def test_an_unknown_curve_is_refused_naming_the_dataset() -> None:
                                               ).curves] == ["T23C_10mmpmin", "T60C_10mmpmin"]
     with pytest.raises(InputError, match="curves T99C: not in the dataset"):
         select_curves(dataset, ["T99C", "T23C_10mmpmin"])
+
+
+class FakeWarmup:
+    """Stands in for the ``python -m sph_impact.warmup`` process: records what was asked."""
+
+    def __init__(self, events: list[str]) -> None:
+        self.events, self.finished = events, False
+        events.append("warm-up started")
+
+    def poll(self) -> int | None:
+        return 0 if self.finished else None
+
+    def wait(self) -> int:
+        self.finished = True
+        self.events.append("warm-up waited for")
+        return 0
+
+    def kill(self) -> None:
+        self.events.append("warm-up killed")
+
+
+def test_the_sph_kernels_compile_beside_the_calibration(monkeypatch, tmp_path) -> None:
+    """The warm-up starts with the chain, the first SPH step waits for it, and it is killed
+    when the chain stops before any SPH step."""
+    events: list[str] = []
+    monkeypatch.setattr(paper, "_start_warmup", lambda: FakeWarmup(events))
+
+    def step(name: str):
+        def run(ctx: paper.Context) -> dict:
+            events.append(f"{name} ran")
+            raise KeyboardInterrupt
+        return run
+
+    def chain(*names: str) -> tuple:
+        return tuple((n, step(n), (), n) for n in names)
+
+    settings = paper.load_settings(paper.SETTINGS_DIR / "quick.toml")
+    monkeypatch.setattr(paper, "STEPS", chain("stage1", "impact"))
+    # stage1 "interrupted": the chain stops before the impacts, the warm-up is not needed
+    assert paper.run_paper(tmp_path / "a", settings, workers=0, quiet=True) == 130
+    assert events == ["warm-up started", "stage1 ran", "warm-up killed", "warm-up waited for"]
+    events.clear()
+    monkeypatch.setattr(paper, "STEPS", chain("impact"))
+    assert paper.run_paper(tmp_path / "b", settings, workers=0, quiet=True) == 130
+    assert events == ["warm-up started", "warm-up waited for", "impact ran"]
+    events.clear()
+    monkeypatch.setattr(paper, "STEPS", chain("stage1"))  # no SPH step: no warm-up
+    paper.run_paper(tmp_path / "c", settings, workers=0, quiet=True)
+    assert events == ["stage1 ran"]
