@@ -118,13 +118,15 @@ def _add_tangent(Ke, A, F, dN, g, aA, PdN, PF, alpha, wq, AF, Y, U, V, gb, gj):
 
 
 @njit(cache=True, parallel=True)
-def element_system(p, dN, w, u_e, cp_inv, eps_e, eps_p, dt, T, with_tangent):
+def element_system(p, dN, w, u_e, cp_inv, eps_e, eps_p, dt, T, with_tangent, F_old, B):
     """Element residuals (nel, 24) and tangents (nel, 24, 24), and the trial states.
 
     dN (nel, nq, 8, 3) reference shape gradients [1/m];
     w (nel, nq) quadrature weights times |det J| [m3]; u_e (nel, 8, 3) nodal displacements [m];
-    states per point: cp_inv, eps_e (nel, nq, 3, 3), eps_p, T (nel, nq). The last return value
-    is the smallest det(F) seen (<= 0 means an inverted element).
+    states per point: cp_inv, eps_e (nel, nq, 3, 3), eps_p, T (nel, nq), and the network's:
+    the last converged F-bar F_old and conformation B (nel, nq, 3, 3). Returns r, K, the
+    trial cp_inv, eps_e, eps_p, Kirchhoff stress, F-bar and B, and the smallest det(F) seen
+    (<= 0 means an inverted element).
     """
     nel, nq = w.shape
     r = np.zeros((nel, NDOF))
@@ -133,6 +135,8 @@ def element_system(p, dN, w, u_e, cp_inv, eps_e, eps_p, dt, T, with_tangent):
     ee_new = np.empty_like(eps_e)
     ep_new = np.empty_like(eps_p)
     tau_out = np.empty_like(eps_e)
+    F_new = np.empty_like(F_old)
+    B_new = np.empty_like(B)
     min_J = np.full(nel, np.inf)
     for blk in prange((nel + BLOCK - 1) // BLOCK):
         Fs = np.empty((nq, 3, 3))  # the block's scratch, reused element by element
@@ -178,9 +182,11 @@ def element_system(p, dN, w, u_e, cp_inv, eps_e, eps_p, dt, T, with_tangent):
                 for i in range(3):
                     for j in range(3):
                         F_bar[i, j] = alpha * F[i, j]
+                F_new[e, q] = F_bar
                 ep_new[e, q] = point_update_into(
                     p, F_bar, cp_inv[e, q], eps_e[e, q], eps_p[e, q], dt, T[e, q],
-                    with_tangent, w33, w3333, P, A, cp_new[e, q], ee_new[e, q], tau_out[e, q])
+                    with_tangent, w33, w3333, P, A, cp_new[e, q], ee_new[e, q], tau_out[e, q],
+                    F_old[e, q], B[e, q], B_new[e, q])
                 for a in range(NODES):
                     for i in range(3):
                         aA[3 * a + i] = (dlnJbar[3 * a + i] - g[a, i]) / 3.0
@@ -203,4 +209,4 @@ def element_system(p, dN, w, u_e, cp_inv, eps_e, eps_p, dt, T, with_tangent):
                     for B_ in range(NDOF):
                         K[e, A_, B_] += geo_lnJ * (d2Jbar[A_, B_] / vol_J
                                                    - dlnJbar[A_] * dlnJbar[B_])
-    return r, K, cp_new, ee_new, ep_new, tau_out, min_J.min()
+    return r, K, cp_new, ee_new, ep_new, tau_out, F_new, B_new, min_J.min()

@@ -9,12 +9,20 @@ Per quadrature point, with the plastic metric Cp^-1 stored (de Souza Neto et al.
 and the consistent tangent dP/dF = D : dE/dF chained with d(F^-T)/dF, where
 dE/dF uses the derivative of the symmetric tensor logarithm in the eigenbasis of b_trial
 (Daleckii–Krein: theta_ab = (ln l_a - ln l_b) / (l_a - l_b), 1 / l_a when l_a = l_b).
+
+With a transient network (material/network.py) each point also carries its conformation B
+and the deformation gradient of the last converged step, F_old: over the step B is convected
+by F F_old^-1 and relaxed (network.convect_conformation), and the network's Kirchhoff stress
+J G_N dev(B) adds to Johnson–Cook's in P and in the tangent, which differentiates the
+convection exactly (the relaxation factor is fixed in a step: T is). The Kirchhoff stress
+returned for the plastic heating stays Johnson–Cook's alone. Without a network B stays I and
+the arithmetic is Johnson–Cook's, bit for bit.
 """
 
 import numpy as np
 from numba import njit
 
-from material import linalg3
+from material import linalg3, network
 from material.return_map import update_into
 
 _EQUAL_EIG = 1e-10  # relative gap below which two eigenvalues are treated as equal
@@ -22,7 +30,7 @@ _EQUAL_EIG = 1e-10  # relative gap below which two eigenvalues are treated as eq
 # Scratch of one point update: WORK_3x3 3 x 3 matrices and WORK_3x3x3x3 fourth-order tensors,
 # made once per block of elements by the caller (a new small array per point cost ~40 % of a
 # residual evaluation).
-WORK_3x3 = 9
+WORK_3x3 = 17  # 9 for Johnson–Cook, 8 for the network
 WORK_3x3x3x3 = 3
 
 
@@ -74,12 +82,50 @@ def _spectral_into(values, vecs, out):
 
 
 @njit(cache=True)
+def _network_into(p, F, F_old, B_old, dt, T, with_tangent, w, B_new, tau_net, dtau):
+    """The network over the step to F: its new conformation into B_new, its Kirchhoff stress
+    J G_N dev(B_new) into tau_net, and with_tangent its derivative in F added to dtau
+    (3, 3, 3, 3). w: (8, 3, 3) scratch."""
+    F_rel, M, FM, t = w[0], w[1], w[2], w[3]
+    work = w[4:8]
+    linalg3.inv_into(F_old, t)
+    linalg3.mul_into(F, t, F_rel)
+    network.convect_conformation(p, B_old, F_rel, dt, T, B_new, work)
+    G = network.modulus(p, T)
+    J = linalg3.det(F)
+    GJ = G * J
+    third = (B_new[0, 0] + B_new[1, 1] + B_new[2, 2]) / 3.0
+    for i in range(3):
+        for j in range(3):
+            tau_net[i, j] = GJ * (B_new[i, j] - (third if i == j else 0.0))
+    if not with_tangent:
+        return
+    # B_new = I + h (F M F^T - I) with M = F_old^-1 B1 F_old^-T, B1 the half-relaxed B_old:
+    # dB_ij/dF_kl = h (d_ik (F M)_jl + (F M)_il d_jk), d tr B / dF_kl = 2 h (F M)_kl
+    h = np.exp(-0.5 * dt / network.relaxation_time(p, T))
+    linalg3.mul_into(t, work[0], FM)  # work[0]: B1, left there by convect_conformation
+    linalg3.mul_abt_into(FM, t, M)
+    linalg3.mul_into(F, M, FM)
+    F_inv = w[3]
+    linalg3.inv_into(F, F_inv)
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                for l in range(3):
+                    dB = h * ((FM[j, l] if i == k else 0.0) + (FM[i, l] if j == k else 0.0))
+                    if i == j:
+                        dB -= 2.0 * h * FM[k, l] / 3.0
+                    dtau[i, j, k, l] += tau_net[i, j] * F_inv[l, k] + GJ * dB
+
+
+@njit(cache=True)
 def point_update_into(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent, w33, w3333,
-                      P, A, cp_inv_new, eps_e_new, tau):
+                      P, A, cp_inv_new, eps_e_new, tau, F_old, B_old, B_new):
     """One quadrature point into the caller's arrays: P (3, 3), dP/dF A (3, 3, 3, 3; not
-    touched unless with_tangent), new Cp^-1, new elastic log strain and the Kirchhoff stress;
-    returns the new plastic strain. w33 (WORK_3x3, 3, 3), w3333 (WORK_3x3x3x3, 3, 3, 3, 3):
-    scratch."""
+    touched unless with_tangent), new Cp^-1, new elastic log strain, the Johnson–Cook
+    Kirchhoff stress and the network's new conformation B_new (B_old copied without a
+    network; F_old: the last converged step's F); returns the new plastic strain.
+    w33 (WORK_3x3, 3, 3), w3333 (WORK_3x3x3x3, 3, 3, 3, 3): scratch."""
     Fc, b, vecs, m, F_inv, lam3 = w33[0], w33[1], w33[2], w33[3], w33[4], w33[5]
     lam, values = lam3[0], lam3[1]
     linalg3.mul_into(F, cp_inv, Fc)
@@ -107,10 +153,22 @@ def point_update_into(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent, w
     linalg3.inv_into(F, F_inv)
     linalg3.mul_into(F_inv, be, deps)  # deps is spent: F^-1 b_e
     linalg3.mul_abt_into(deps, F_inv, cp_inv_new)
-    linalg3.mul_abt_into(tau, F_inv, P)
+    dE, dtau = w3333[0], w3333[1]
+    has_net = network.active(p)
+    if has_net:
+        tau_net = w33[6]  # free until the tangent's trial-strain derivative
+        dtau[:] = 0.0
+        _network_into(p, F, F_old, B_old, dt, T, with_tangent, w33[9:], B_new, tau_net,
+                      dtau)
+        for i in range(3):
+            for j in range(3):
+                tau_net[i, j] += tau[i, j]
+        linalg3.mul_abt_into(tau_net, F_inv, P)
+    else:
+        B_new[:] = B_old
+        linalg3.mul_abt_into(tau, F_inv, P)
     if not with_tangent:
         return eps_p
-    dE, dtau = w3333[0], w3333[1]
     trial_strain_derivative_into(lam, vecs, Fc, dE, w33[6], w33[7], w33[8])
     # dtau = D : dE; D and dE are symmetric in (m, n) and D in (i, j): six of nine pairs
     for i in range(3):
@@ -119,9 +177,12 @@ def point_update_into(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent, w
             d01, d02, d12 = 2.0 * D[i, j, 0, 1], 2.0 * D[i, j, 0, 2], 2.0 * D[i, j, 1, 2]
             for k in range(3):
                 for l in range(3):
-                    dtau[i, j, k, l] = dtau[j, i, k, l] = (
-                        d00 * dE[0, 0, k, l] + d11 * dE[1, 1, k, l] + d22 * dE[2, 2, k, l]
-                        + d01 * dE[0, 1, k, l] + d02 * dE[0, 2, k, l] + d12 * dE[1, 2, k, l])
+                    jc = (d00 * dE[0, 0, k, l] + d11 * dE[1, 1, k, l] + d22 * dE[2, 2, k, l]
+                          + d01 * dE[0, 1, k, l] + d02 * dE[0, 2, k, l]
+                          + d12 * dE[1, 2, k, l])
+                    if has_net:  # the network's part is symmetric in (i, j) too
+                        jc += dtau[i, j, k, l]
+                    dtau[i, j, k, l] = dtau[j, i, k, l] = jc
     # P_ij = tau_im Finv_jm:  dP_ij/dF_kl = dtau_im/dF_kl Finv_jm - tau_im Finv_jk Finv_lm
     # and tau_im Finv_lm = P_il
     for i in range(3):
@@ -136,14 +197,15 @@ def point_update_into(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent, w
 
 
 @njit(cache=True)
-def point_update(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent):
+def point_update(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent, F_old, B_old):
     """One quadrature point. Returns P (3, 3), dP/dF (3, 3, 3, 3) (a (1, 1, 1, 1) zero
-    unless asked), new Cp^-1, new elastic log strain, new plastic strain and the Kirchhoff
-    stress."""
+    unless asked), new Cp^-1, new elastic log strain, new plastic strain, the Johnson–Cook
+    Kirchhoff stress and the network's new conformation."""
     P, cp_inv_new, eps_e_new, tau = (np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3)),
                                      np.empty((3, 3)))
+    B_new = np.empty((3, 3))
     A = np.zeros((3, 3, 3, 3) if with_tangent else (1, 1, 1, 1))
     eps_p = point_update_into(p, F, cp_inv, eps_e_old, eps_p_old, dt, T, with_tangent,
                               np.empty((WORK_3x3, 3, 3)), np.empty((WORK_3x3x3x3, 3, 3, 3, 3)),
-                              P, A, cp_inv_new, eps_e_new, tau)
-    return P, A, cp_inv_new, eps_e_new, eps_p, tau
+                              P, A, cp_inv_new, eps_e_new, tau, F_old, B_old, B_new)
+    return P, A, cp_inv_new, eps_e_new, eps_p, tau, B_new

@@ -101,12 +101,14 @@ class PointState:
     eps_p: np.ndarray
     T: np.ndarray
     q: np.ndarray  # von Mises Kirchhoff stress [Pa], for the trapezoidal plastic work
+    F: np.ndarray  # the F-bar of the step (the network's convection from it), (nel, nq, 3, 3)
+    B: np.ndarray  # the network's conformation (I throughout without one), (nel, nq, 3, 3)
 
     @classmethod
     def initial(cls, nel: int, nq: int, T0: float) -> PointState:
-        return cls(np.broadcast_to(np.eye(3), (nel, nq, 3, 3)).copy(),
-                   np.zeros((nel, nq, 3, 3)), np.zeros((nel, nq)), np.full((nel, nq), T0),
-                   np.zeros((nel, nq)))
+        eye = np.broadcast_to(np.eye(3), (nel, nq, 3, 3))
+        return cls(eye.copy(), np.zeros((nel, nq, 3, 3)), np.zeros((nel, nq)),
+                   np.full((nel, nq), T0), np.zeros((nel, nq)), eye.copy(), eye.copy())
 
 
 @dataclass
@@ -122,6 +124,8 @@ class _Evaluation:
     eps_e: np.ndarray
     eps_p: np.ndarray
     tau: np.ndarray
+    F: np.ndarray
+    B: np.ndarray
 
 
 @dataclass
@@ -380,9 +384,9 @@ class LoadStepper:
 
     def _evaluate(self, u, state, dt, T_step, free, with_tangent) -> _Evaluation | None:
         disc, spec = self.disc, self.specimen
-        r_e, K_e, cp, ee, ep, tau, min_J = element_system(
+        r_e, K_e, cp, ee, ep, tau, F, B, min_J = element_system(
             self.packed, disc.dN, disc.w, disc.gather(u), state.cp_inv, state.eps_e,
-            state.eps_p, dt, T_step, with_tangent)
+            state.eps_p, dt, T_step, with_tangent, state.F, state.B)
         if not (min_J > 0.0) or not np.all(np.isfinite(r_e)):
             return None  # an inverted element or a blown-up state: cut the step
         R = disc.assemble_vector(r_e)
@@ -391,7 +395,7 @@ class LoadStepper:
             R += mass * ((u - u_n) / dt - v_n) / dt  # M a, backward Euler
         target = self.options.rtol * np.linalg.norm(R[spec.fixed_dofs]) + self.options.atol_N
         return _Evaluation(u, R, float(np.linalg.norm(R[free])), float(target),
-                           K_e if with_tangent else None, cp, ee, ep, tau)
+                           K_e if with_tangent else None, cp, ee, ep, tau, F, B)
 
     def _factorize(self, ev: _Evaluation, free: np.ndarray, dt: float):
         mass = None if self._dynamics is None else self._dynamics[0][free] / dt**2
@@ -412,4 +416,4 @@ class LoadStepper:
             heat = p[layout.BETA] / (p[layout.RHO] * p[layout.CP])
             T = state.T + heat * 0.5 * (state.q + q) * (ep - state.eps_p)
         force = spec.symmetry_factor * float(R[spec.pulled_dofs].sum())
-        return u, PointState(ev.cp_inv, ev.eps_e, ep, T.copy(), q), force, iters
+        return u, PointState(ev.cp_inv, ev.eps_e, ep, T.copy(), q, ev.F, ev.B), force, iters

@@ -122,13 +122,23 @@ def update_conformation(p, B, L, dt, T, out, work):
     """B (3, 3) at t^n to out at t^(n+1) under the velocity gradient L (3, 3) [1/s], held
     over the step dt [s], at T [K] (module docstring: relax, convect, relax). work: (4, 3,
     3) scratch. out may not be B."""
-    half = np.exp(-0.5 * dt / relaxation_time(p, T))
-    B1, F, t1, t2 = work[0], work[1], work[2], work[3]
-    _relax(B, half, B1)
+    F, t1, t2 = work[1], work[2], work[3]
     for i in range(3):
         for j in range(3):
             t1[i, j] = dt * L[i, j]
     expm_into(t1, F, t2, out)
+    convect_conformation(p, B, F, dt, T, out, work)
+
+
+@njit(cache=True)
+def convect_conformation(p, B, F, dt, T, out, work):
+    """B (3, 3) at t^n to out at t^(n+1) given the step's relative deformation gradient F
+    (3, 3; exp(dt L) for a velocity gradient L held over the step, F_new F_old^-1 in a
+    Lagrangian solver), over dt [s] at T [K]: relax half, B -> F B F^T, relax half.
+    work: (4, 3, 3) scratch; work[1] may hold F. out may not be B."""
+    half = np.exp(-0.5 * dt / relaxation_time(p, T))
+    B1, t1, t2 = work[0], work[2], work[3]
+    _relax(B, half, B1)
     mul_into(F, B1, t1)
     for i in range(3):  # t2 = F B1 F^T, symmetric to the last bit (rounding is not)
         for j in range(i, 3):

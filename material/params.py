@@ -11,6 +11,8 @@ TOML layout (every key has its unit in its name; MPa for stresses)::
     [network]       G_ref_MPa T_ref_K relaxation_time_ref_s activation_energy_kJ_per_mol
                     decomposition_onset_K decomposition_end_K   (material/network.py)
     [network.sources]  one string per [network] key: where its value comes from
+    [network.ranges]   [low, high] per uncertain [network] key, in its unit: the plausible
+                       range its source gives (the robustness study, sph_impact/robustness.py)
 """
 
 from __future__ import annotations
@@ -89,7 +91,8 @@ class Thermal:
 class Network:
     """The transient network beside Johnson–Cook (material/network.py). G_ref_Pa = 0 (the
     default) switches it off; the other defaults are the estimates of the preset
-    ``table7_network``. sources: where each value comes from (TOML key -> text)."""
+    ``table7_network``. sources: where each value comes from (TOML key -> text); ranges: the
+    plausible range of each uncertain value (TOML key -> (low, high), in the key's unit)."""
 
     G_ref_Pa: float = 0.0
     T_ref_K: float = 463.0
@@ -98,6 +101,7 @@ class Network:
     decomposition_onset_K: float = 620.0
     decomposition_end_K: float = 720.0
     sources: dict[str, str] = field(default_factory=dict, compare=False)
+    ranges: dict[str, tuple[float, float]] = field(default_factory=dict, compare=False)
 
     @property
     def active(self) -> bool:
@@ -235,6 +239,13 @@ def validate(mat: Material, source: str = "parameters") -> None:
     for key, text in net.sources.items():
         _check(key in NETWORK_KEYS and isinstance(text, str) and text.strip() != "", source,
                f"network.sources.{key}", f"a text for one of {sorted(NETWORK_KEYS)}", text)
+    for key, (low, high) in net.ranges.items():
+        _check(key in NETWORK_KEYS, source, f"network.ranges.{key}",
+               f"one of {sorted(NETWORK_KEYS)}", key)
+        attr, factor = NETWORK_KEYS[key]
+        value = getattr(net, attr) / factor
+        _check(low <= value <= high, source, f"network.ranges.{key}",
+               f"[low, high] around the set's value {value:g}", [low, high])
     for name, coefs in mat.extensions.items():
         _check(name in extensions.REGISTRY, source, f"extensions.{name}",
                f"one of {sorted(extensions.REGISTRY)}", name)
@@ -306,17 +317,27 @@ def _network(table: object, source: str) -> Network:
     assert isinstance(table, dict)
     sources = table.get("sources", {})
     _check(isinstance(sources, dict), source, "network.sources", "a table of texts", sources)
+    ranges = table.get("ranges", {})
+    _check(isinstance(ranges, dict), source, "network.ranges", "a table of [low, high]", ranges)
+    for key, pair in ranges.items():
+        _check(key in NETWORK_KEYS, source, f"network.ranges.{key}",
+               f"one of {sorted(NETWORK_KEYS)}", key)
+        _check(isinstance(pair, list) and len(pair) == 2 and all(
+            isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+            for x in pair) and pair[0] < pair[1], source, f"network.ranges.{key}",
+            "[low, high], two numbers with low < high", pair)
     values = {}
     for key, value in table.items():
-        if key == "sources":
+        if key in ("sources", "ranges"):
             continue
         _check(key in NETWORK_KEYS, source, f"network.{key}",
-               f"one of {sorted(NETWORK_KEYS)} or sources", key)
+               f"one of {sorted(NETWORK_KEYS)}, sources or ranges", key)
         _check(isinstance(value, int | float) and not isinstance(value, bool), source,
                f"network.{key}", "a number", value)
         attr, factor = NETWORK_KEYS[key]
         values[attr] = float(value) * factor
-    return Network(**values, sources={k: v for k, v in sources.items()})
+    return Network(**values, sources={k: v for k, v in sources.items()},
+                   ranges={k: (float(lo), float(hi)) for k, (lo, hi) in ranges.items()})
 
 
 def _as_list(value: object) -> list:
@@ -389,6 +410,8 @@ def to_dict(mat: Material) -> dict:
                for key, (attr, factor) in NETWORK_KEYS.items()}
         if mat.network.sources:
             net["sources"] = dict(mat.network.sources)
+        if mat.network.ranges:
+            net["ranges"] = {k: list(v) for k, v in mat.network.ranges.items()}
         doc["network"] = net
     return doc
 

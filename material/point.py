@@ -12,6 +12,14 @@ Thermal modes:
   fewer, a 1000-step curve in 5.1 ms against 7.6; the curve moves within the iteration's
   own tolerance, 2.5e-10 of its peak stress);
 - ``prescribed``: T follows a measured history T(strain), linearly interpolated.
+
+With a transient network (material/network.py, G_ref > 0) the point carries its conformation
+B beside the Johnson–Cook state: over each step B follows the step's stretch
+diag(d11, x, x) / dt (relaxing at the step's temperature), its Cauchy deviator G_N dev(B) adds
+to tau / J, and the lateral condition is on the sum. The network's dissipation does not heat
+the point: at 23-60 °C its relaxation time is 10 s or longer, and the tests fast enough to be
+adiabatic last under 100 ms. Without a network the arithmetic is the Johnson–Cook point's,
+bit for bit.
 """
 
 from __future__ import annotations
@@ -21,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from material import layout
+from material import layout, network
 from material.fileio import fmt_float
 from material.params import Material
 from material.return_map import update_into
@@ -60,6 +68,10 @@ def _uniaxial_path(p, strain, dt, T0, mode, hist_strain, hist_T):
     tau, ee, D = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3, 3, 3))
     dT_last = 0.0  # the last step's heating: the adiabatic iteration's first guess
     dg = 0.0  # the last evaluation's plastic increment
+    has_net = network.active(p)
+    B, B_new, L = np.eye(3), np.eye(3), np.zeros((3, 3))
+    s_net, work = np.zeros((3, 3)), np.empty((4, 3, 3))
+    J = 1.0
     for k in range(1, n):
         d11 = strain[k] - strain[k - 1]
         T_new = T + dT_last if mode == _ADIABATIC else T
@@ -71,9 +83,20 @@ def _uniaxial_path(p, strain, dt, T0, mode, hist_strain, hist_T):
                 deps[0, 0], deps[1, 1], deps[2, 2] = d11, x, x
                 ep = update_into(p, eps_e, eps_p, deps, dt[k], T_new, tau, ee, D, True, dg)
                 dg = ep - eps_p  # the next evaluation's first guess (-17 % at 22.7 1/s)
-                if abs(tau[1, 1]) <= 1e-12 * max(abs(tau[0, 0]), 1.0):
+                lateral, axial, slope = tau[1, 1], tau[0, 0], D[1, 1, 1, 1] + D[1, 1, 2, 2]
+                if has_net:  # the network's Kirchhoff stress J s_N beside tau
+                    J = np.exp(ee[0, 0] + ee[1, 1] + ee[2, 2])
+                    L[0, 0], L[1, 1], L[2, 2] = d11 / dt[k], x / dt[k], x / dt[k]
+                    network.update_conformation(p, B, L, dt[k], T_new, B_new, work)
+                    network.stress_into(p, B_new, T_new, s_net)
+                    lateral += J * s_net[1, 1]
+                    axial += J * s_net[0, 0]
+                    # s_N11 = G (B11 - B00) / 3 and dB11/dx = 2 (B11 - 1 + h), h the half
+                    # step's relaxation factor, taken as 1 (a Newton slope, not the answer)
+                    slope += J * network.modulus(p, T_new) * 2.0 / 3.0 * B_new[1, 1]
+                if abs(lateral) <= 1e-12 * max(abs(axial), 1.0):
                     break
-                x -= tau[1, 1] / (D[1, 1, 1, 1] + D[1, 1, 2, 2])
+                x -= lateral / slope
             if mode != _ADIABATIC:
                 break
             q_new = abs(tau[0, 0] - tau[1, 1])
@@ -89,6 +112,9 @@ def _uniaxial_path(p, strain, dt, T0, mode, hist_strain, hist_T):
         q_old = abs(tau[0, 0] - tau[1, 1])
         J = np.exp(eps_e[0, 0] + eps_e[1, 1] + eps_e[2, 2])
         stress[k] = tau[0, 0] / J
+        if has_net:
+            B[:] = B_new
+            stress[k] += s_net[0, 0]
         eps_p_out[k] = eps_p
         T_out[k] = T
     return stress, eps_p_out, T_out

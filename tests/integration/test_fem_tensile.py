@@ -52,6 +52,30 @@ def test_prismatic_bar_reproduces_material_point_curve(table7, thermal, speed, r
         np.testing.assert_allclose(r.temperature_K, ref.temperature_K, atol=0.05)
 
 
+# The transient network in the FE element and in the point: at 23 °C, 500 mm/min it keeps
+# its stretch over the test (lambda ~ 65 s against 2.6 s); at 60 °C, 10 mm/min it relaxes
+# (lambda ~ 4 s against 100 s). Same law, same increments. The 60 °C pull stops at 0.8:
+# from about 0.9 its hardening falls below the stress (Considère), and the bar may neck.
+@pytest.mark.parametrize(("temperature_C", "speed", "strain"), [(23.0, 500.0, 1.0),
+                                                                (60.0, 10.0, 0.8)])
+def test_prismatic_bar_with_the_network_reproduces_the_material_point(
+        table7, temperature_C, speed, strain) -> None:
+    mat = params.load("table7_network")
+    r = run_tensile(mat, TensileCondition(temperature_C, speed, np.exp(strain) - 1.0,
+                                          "isothermal"), BAR)
+    assert r.completed, r.message
+    assert r.strain_true[-1] == pytest.approx(strain, rel=1e-9)  # homogeneous
+    strain = r.strain_true
+    time = L_BAR * (np.exp(strain) - 1) / (speed * 1e-3 / 60)
+    T = temperature_C + 273.15
+    ref = uniaxial_curve(mat, T, 1.0, strain, "isothermal", time_s=time)
+    plain = uniaxial_curve(table7, T, 1.0, strain, "isothermal", time_s=time)
+    # the network moves the curve by far more than the agreement asked (0.7 % at 60 °C)
+    assert np.max(np.abs(ref.stress_Pa[1:] - plain.stress_Pa[1:])) > 1e-3 * np.max(
+        plain.stress_Pa)
+    np.testing.assert_allclose(r.stress_true_Pa[1:], ref.stress_Pa[1:], rtol=1e-6)
+
+
 def test_prismatic_bar_with_small_steps_converges_to_the_fine_point_curve(table7) -> None:
     # Independent of the step: FE with 0.25 % steps against a 4000-step point curve.
     opts = TensileOptions(specimen="bar", solver=SolverOptions(first_step_strain=0.0025,

@@ -1,6 +1,8 @@
 """The finite-strain point update and the F-bar Hex8 element, against derivatives
 and exact solutions."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from skfem import MeshHex
@@ -9,7 +11,9 @@ from fem_tensile.discretization import discretize
 from fem_tensile.fbar import element_system
 from fem_tensile.finite_strain import point_update, trial_strain_derivative_into
 from fem_tensile.reduced import BandFactor, Factor, factorize, is_symmetric, reduced_pattern
-from material import linalg3
+from material import linalg3, params
+
+I3 = np.eye(3)  # F_old and B of a network at rest
 
 
 def test_jacobi_eigensolver_matches_lapack() -> None:
@@ -75,8 +79,8 @@ def test_trial_strain_derivative_equals_finite_differences(lam, plastic) -> None
 
 def _plastic_history(p):
     F0 = np.eye(3) + np.array([[0.15, 0.02, 0.0], [0.01, -0.06, 0.01], [0.0, 0.0, -0.07]])
-    _, _, cp, ee, ep, _ = point_update(p, F0, np.eye(3), np.zeros((3, 3)), 0.0, 0.5, 300.0,
-                                       False)
+    _, _, cp, ee, ep, _, _ = point_update(p, F0, np.eye(3), np.zeros((3, 3)), 0.0, 0.5,
+                                          300.0, False, I3, I3)
     return cp, ee, ep
 
 
@@ -85,7 +89,7 @@ def test_first_piola_tangent_equals_central_differences(table7, dt) -> None:
     p = table7.packed()
     cp, ee, ep = _plastic_history(p)
     F = np.eye(3) + np.array([[0.3, 0.05, 0.02], [0.03, -0.1, 0.02], [0.0, 0.01, -0.12]])
-    P, A, _, _, ep_new, _ = point_update(p, F, cp, ee, ep, dt, 300.0, True)
+    P, A, _, _, ep_new, *_ = point_update(p, F, cp, ee, ep, dt, 300.0, True, I3, I3)
     assert ep_new > ep  # the check runs on a plastic step
     h = 1e-7
     fd = np.zeros((3, 3, 3, 3))
@@ -93,14 +97,20 @@ def test_first_piola_tangent_equals_central_differences(table7, dt) -> None:
         for m in range(3):
             d = np.zeros((3, 3))
             d[k, m] = h
-            fd[:, :, k, m] = (point_update(p, F + d, cp, ee, ep, dt, 300.0, False)[0]
-                              - point_update(p, F - d, cp, ee, ep, dt, 300.0, False)[0]) / (2 * h)
+            fd[:, :, k, m] = (point_update(p, F + d, cp, ee, ep, dt, 300.0, False, I3, I3)[0]
+                              - point_update(p, F - d, cp, ee, ep, dt, 300.0, False, I3,
+                                             I3)[0]) / (2 * h)
     np.testing.assert_allclose(A, fd, atol=1e-6 * np.abs(fd).max())
 
 
 def _state(nel, nq, T=296.0):
     return (np.broadcast_to(np.eye(3), (nel, nq, 3, 3)).copy(), np.zeros((nel, nq, 3, 3)),
             np.zeros((nel, nq)), np.full((nel, nq), T))
+
+
+def _identity(nel, nq):
+    """The network's state from rest: F_old and B, (nel, nq, 3, 3) identities."""
+    return np.broadcast_to(np.eye(3), (nel, nq, 3, 3)).copy()
 
 
 def test_fbar_element_tangent_equals_finite_differences(table7) -> None:
@@ -110,7 +120,8 @@ def test_fbar_element_tangent_equals_finite_differences(table7) -> None:
     d = discretize(mesh)
     u = 2e-4 * np.random.default_rng(1).standard_normal(d.n_dofs)
     cp, ee, ep, T = _state(*d.w.shape)
-    r, K, *_ = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True)
+    I = _identity(*d.w.shape)
+    r, K, *_ = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True, I, I)
     Kg = d.assemble(K).toarray()
     assert np.abs(Kg - Kg.T).max() <= 1e-12 * np.abs(Kg).max()  # variational F-bar: symmetric
     h = 1e-9
@@ -119,9 +130,9 @@ def test_fbar_element_tangent_equals_finite_differences(table7) -> None:
         du = np.zeros(d.n_dofs)
         du[k] = h
         plus = element_system(p, d.dN, d.w, d.gather(u + du), cp, ee, ep, 0.01, T,
-                              False)[0]
+                              False, I, I)[0]
         minus = element_system(p, d.dN, d.w, d.gather(u - du), cp, ee, ep, 0.01, T,
-                               False)[0]
+                               False, I, I)[0]
         fd[:, k] = (d.assemble_vector(plus) - d.assemble_vector(minus)) / (2 * h)
     np.testing.assert_allclose(Kg, fd, atol=1e-6 * np.abs(fd).max())
 
@@ -139,8 +150,9 @@ def test_patch_of_distorted_elements_carries_a_homogeneous_stretch_exactly(table
     F = np.diag([1.4, 0.85, 0.86])
     u = ((F - np.eye(3)) @ mesh.p).T.ravel()
     cp, ee, ep, T = _state(*d.w.shape)
-    r, _, _, _, ep_new, tau, _ = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep,
-                                                1.0, T, False)
+    I = _identity(*d.w.shape)
+    r, _, _, _, ep_new, tau, *_ = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep,
+                                                 1.0, T, False, I, I)
     assert ep_new.min() > 0.2  # plastic everywhere
     R = d.assemble_vector(r).reshape(-1, 3)
     scale = np.abs(R).max()
@@ -161,7 +173,8 @@ def _reduced_system(table7, u_scale_m):
     u = u_scale_m * np.random.default_rng(3).standard_normal(d.n_dofs)
     u[fixed] = 0.0
     cp, ee, ep, T = _state(*d.w.shape)
-    K = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True)[1]
+    I = _identity(*d.w.shape)
+    K = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True, I, I)[1]
     mass = np.random.default_rng(4).uniform(1.0, 2.0, free.size) * 1e3
     return d, free, K, mass, reduced_pattern(d, free)
 
@@ -190,3 +203,78 @@ def test_reduced_tangent_solves_the_free_dof_system_of_the_full_assembly(table7,
     want = np.linalg.solve(full, b)
     np.testing.assert_allclose(factor.solve(b), want, rtol=1e-9,
                                atol=1e-12 * np.abs(want).max())
+
+
+def _network_material(G_ref_MPa: float = 20.0):
+    """table7_network with a network stiff enough beside Johnson–Cook for its part of the
+    tangent to show in a finite-difference check."""
+    mat = params.load("table7_network")
+    return dataclasses.replace(mat, network=dataclasses.replace(
+        mat.network, G_ref_Pa=G_ref_MPa * 1e6))
+
+
+# solid, stretch kept (lambda ~ 60 s); molten, relaxing within the step (lambda ~ 3 ms)
+@pytest.mark.parametrize(("T", "dt"), [(300.0, 1e-3), (500.0, 1e-3)])
+def test_the_network_tangent_equals_central_differences(T, dt) -> None:
+    p = _network_material().packed()
+    cp, ee, ep = _plastic_history(p)
+    F_old = np.eye(3) + np.array([[0.15, 0.02, 0.0], [0.01, -0.06, 0.01], [0.0, 0.0, -0.07]])
+    B_old = np.array([[1.4, 0.1, 0.02], [0.1, 0.8, 0.03], [0.02, 0.03, 0.9]])
+    F = np.eye(3) + np.array([[0.3, 0.05, 0.02], [0.03, -0.1, 0.02], [0.0, 0.01, -0.12]])
+    P, A, _, _, _, tau, B_new = point_update(p, F, cp, ee, ep, dt, T, True, F_old, B_old)
+    P_jc = point_update(p, F, cp, ee, ep, dt, T, False, F_old, I3)[0]
+    off = params.load("table7").packed()
+    assert not np.allclose(P, point_update(off, F, cp, ee, ep, dt, T, False, F_old, B_old)[0])
+    assert np.all(np.linalg.eigvalsh(B_new) > 0)
+    h = 1e-7
+    fd = np.zeros((3, 3, 3, 3))
+    for k in range(3):
+        for m in range(3):
+            d = np.zeros((3, 3))
+            d[k, m] = h
+            fd[:, :, k, m] = (point_update(p, F + d, cp, ee, ep, dt, T, False, F_old, B_old)[0]
+                              - point_update(p, F - d, cp, ee, ep, dt, T, False, F_old,
+                                             B_old)[0]) / (2 * h)
+    np.testing.assert_allclose(A, fd, atol=1e-6 * np.abs(fd).max())
+    assert np.abs(P - P_jc).max() > 1e-3 * np.abs(P).max()  # the network's part counts
+
+
+def test_without_a_modulus_the_element_is_johnson_cook_bit_for_bit(table7) -> None:
+    mat = params.load("table7_network")
+    off = dataclasses.replace(mat, network=dataclasses.replace(mat.network, G_ref_Pa=0.0))
+    mesh = MeshHex.init_tensor(np.linspace(0, 2e-3, 3), [0, 1e-3], [0, 1e-3])
+    d = discretize(mesh)
+    u = 2e-4 * np.random.default_rng(1).standard_normal(d.n_dofs)
+    cp, ee, ep, T = _state(*d.w.shape)
+    I = _identity(*d.w.shape)
+    a = element_system(off.packed(), d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True, I, I)
+    b = element_system(table7.packed(), d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True,
+                       I, I)
+    for x, y in zip(a[:6], b[:6], strict=True):
+        assert np.array_equal(x, y)
+    assert np.array_equal(a[7], I)  # B stays at rest
+
+
+def test_fbar_element_tangent_with_the_network_equals_finite_differences() -> None:
+    p = _network_material().packed()
+    mesh = MeshHex.init_tensor(np.linspace(0, 2e-3, 3), [0, 1e-3], [0, 1e-3])
+    mesh = MeshHex(mesh.p + 1e-4 * np.sin(7e3 * mesh.p[[1, 2, 0]]), mesh.t)
+    d = discretize(mesh)
+    u = 2e-4 * np.random.default_rng(1).standard_normal(d.n_dofs)
+    cp, ee, ep, T = _state(*d.w.shape, T=400.0)  # molten: the network carries the deviator
+    I = _identity(*d.w.shape)
+    B = I.copy()
+    B[..., 0, 0], B[..., 1, 1] = 1.3, 0.85
+    r, K, *_ = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True, I, B)
+    Kg = d.assemble(K).toarray()
+    h = 1e-9
+    fd = np.empty_like(Kg)
+    for k in range(d.n_dofs):
+        du = np.zeros(d.n_dofs)
+        du[k] = h
+        plus = element_system(p, d.dN, d.w, d.gather(u + du), cp, ee, ep, 0.01, T, False,
+                              I, B)[0]
+        minus = element_system(p, d.dN, d.w, d.gather(u - du), cp, ee, ep, 0.01, T, False,
+                               I, B)[0]
+        fd[:, k] = (d.assemble_vector(plus) - d.assemble_vector(minus)) / (2 * h)
+    np.testing.assert_allclose(Kg, fd, atol=1e-6 * np.abs(fd).max())

@@ -6,6 +6,7 @@ objectivity, positive definiteness and second law; the temperature laws; the par
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -21,7 +22,8 @@ from material.network import (
     relaxation_time,
     uniaxial_recoil_strain,
 )
-from material.params import Network, ParameterError, from_dict, load, to_dict
+from material.params import NETWORK_KEYS, Network, ParameterError, from_dict, load, to_dict
+from material.point import strain_path, uniaxial_curve
 
 LAMBDA_S = 1e-4  # relaxation time of the tests (at T_REF_K)
 G_PA = 1e6
@@ -224,6 +226,10 @@ def test_the_preset_names_a_source_for_every_value() -> None:
     assert mat.johnson_cook == load("table7").johnson_cook
     back = from_dict(to_dict(mat), "round trip")
     assert back.network == net and back.network.sources == net.sources
+    assert back.network.ranges == net.ranges
+    for key, (low, high) in net.ranges.items():  # each range holds the set's own value
+        attr, factor = NETWORK_KEYS[key]
+        assert low < getattr(net, attr) / factor < high
     assert np.array_equal(back.packed(), mat.packed())
     assert "network" not in to_dict(load("table7"))
 
@@ -235,9 +241,88 @@ def test_the_preset_names_a_source_for_every_value() -> None:
     ({"lambda_s": 1.0}, "network.lambda_s: expected one of"),
     ({"G_ref_MPa": "one"}, "network.G_ref_MPa: expected a number"),
     ({"sources": {"G_MPa": "a book"}}, "network.sources.G_MPa: expected a text"),
+    ({"ranges": {"G_MPa": [0.5, 2.0]}}, "network.ranges.G_MPa: expected one of"),
+    ({"ranges": {"G_ref_MPa": [2.0, 0.5]}}, "network.ranges.G_ref_MPa: expected [low, high]"),
+    ({"ranges": {"G_ref_MPa": 2.0}}, "network.ranges.G_ref_MPa: expected [low, high]"),
+    ({"G_ref_MPa": 1.0, "ranges": {"G_ref_MPa": [1.5, 2.0]}},
+     "network.ranges.G_ref_MPa: expected [low, high] around the set's value 1"),
 ])
 def test_a_bad_network_table_is_refused_naming_the_key(table, message) -> None:
     doc = to_dict(load("table7"))
     doc["network"] = table
-    with pytest.raises(ParameterError, match=message.replace(".", r"\.")):
+    with pytest.raises(ParameterError, match=re.escape(message)):
         from_dict(doc, "bad.toml")
+
+
+# ------------------------------------------------------------- on the material point
+
+
+def _melt_point_material(incompressible: bool = True):
+    """table7_network with Johnson–Cook's bulk stiffened (nu -> 1/2): above theta_melt the
+    point is then the network alone in an incompressible uniaxial extension."""
+    mat = load("table7_network")
+    if incompressible:
+        mat = dataclasses.replace(mat, elasticity=dataclasses.replace(mat.elasticity,
+                                                                      nu=0.4999995))
+    return mat
+
+
+def test_without_a_modulus_the_point_is_johnson_cook_bit_for_bit() -> None:
+    mat = load("table7_network")
+    off = dataclasses.replace(mat, network=dataclasses.replace(mat.network, G_ref_Pa=0.0))
+    for T, rate, thermal in ((296.0, 1e-3, "isothermal"), (296.0, 20.0, "adiabatic"),
+                             (400.0, 10.0, "isothermal")):
+        a = uniaxial_curve(off, T, rate, strain_path(1.0, 400), thermal)
+        b = uniaxial_curve(load("table7"), T, rate, strain_path(1.0, 400), thermal)
+        assert np.array_equal(a.stress_Pa, b.stress_Pa)
+        assert np.array_equal(a.temperature_K, b.temperature_K)
+
+
+def _extension_stress(p, T: float, rate: float, t: np.ndarray) -> np.ndarray:
+    """The upper-convected Maxwell network's axial stress in incompressible uniaxial
+    extension at a constant Hencky rate from rest: G_N (B11 - B22) with
+    B11 = a + (1 - a) exp((2 rate - 1/lambda) t), a = 1 / (1 - 2 Wi), and
+    B22 = b + (1 - b) exp(-(rate + 1/lambda) t), b = 1 / (1 + Wi), Wi = rate lambda."""
+    lam, G = relaxation_time(p, T), modulus(p, T)
+    wi = rate * lam
+    a, b = 1.0 / (1.0 - 2.0 * wi), 1.0 / (1.0 + wi)
+    B11 = a + (1.0 - a) * np.exp((2.0 * rate - 1.0 / lam) * t)
+    B22 = b + (1.0 - b) * np.exp(-(rate + 1.0 / lam) * t)
+    return G * (B11 - B22)
+
+
+def test_the_molten_point_follows_the_closed_form_extension_at_second_order() -> None:
+    """Above theta_melt Johnson–Cook holds no deviator: the point is the network alone."""
+    mat = _melt_point_material()
+    p = mat.packed()
+    T, rate, strain = 500.0, 100.0, 0.8
+    assert 0.2 < rate * relaxation_time(p, T) < 0.5  # it relaxes as it stretches
+    errors = []
+    for steps in (50, 100, 200):
+        c = uniaxial_curve(mat, T, rate, strain_path(strain, steps))
+        exact = _extension_stress(p, T, rate, c.strain / rate)
+        errors.append(np.max(np.abs(c.stress_Pa - exact)) / np.max(exact))
+    order = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert errors[-1] < 1e-3
+    assert np.all(order > 1.9), (errors, order)
+
+
+def test_at_room_temperature_the_network_stress_adds_to_a_perfectly_plastic_yield() -> None:
+    """At 23 °C, on a Johnson–Cook without hardening or rate term (so that the yield stress
+    does not move with the plastic strain the network takes over), the curve with the
+    network minus the curve without is the network's closed-form extension stress: the
+    lateral condition is on the sum, and Johnson–Cook's deviator takes the rest."""
+    base = _melt_point_material()
+    plastic = dataclasses.replace(base, johnson_cook=dataclasses.replace(
+        base.johnson_cook, B_Pa=0.0, C=0.0))
+    off = dataclasses.replace(plastic, network=dataclasses.replace(plastic.network,
+                                                                   G_ref_Pa=0.0))
+    T, rate, strain = 296.0, 1.0, 0.5
+    p = plastic.packed()
+    assert relaxation_time(p, T) > 10.0  # a minute: the stretch is nearly all kept
+    with_net = uniaxial_curve(plastic, T, rate, strain_path(strain, 400))
+    without = uniaxial_curve(off, T, rate, strain_path(strain, 400))
+    added = with_net.stress_Pa - without.stress_Pa
+    yielded = without.plastic_strain > 0.05
+    exact = _extension_stress(p, T, rate, with_net.strain / rate)
+    assert np.max(np.abs(added - exact)[yielded]) < 1e-3 * np.max(exact)
