@@ -84,6 +84,17 @@ def _plastic_history(p):
     return cp, ee, ep
 
 
+def _piola_differences(P_of, F, h=1e-7):
+    """dP/dF (3, 3, 3, 3) by central differences of P_of(F) in each component of F."""
+    fd = np.zeros((3, 3, 3, 3))
+    for k in range(3):
+        for m in range(3):
+            d = np.zeros((3, 3))
+            d[k, m] = h
+            fd[:, :, k, m] = (P_of(F + d) - P_of(F - d)) / (2 * h)
+    return fd
+
+
 @pytest.mark.parametrize("dt", [1e-3, 10.0])  # rate term active / asleep
 def test_first_piola_tangent_equals_central_differences(table7, dt) -> None:
     p = table7.packed()
@@ -91,15 +102,8 @@ def test_first_piola_tangent_equals_central_differences(table7, dt) -> None:
     F = np.eye(3) + np.array([[0.3, 0.05, 0.02], [0.03, -0.1, 0.02], [0.0, 0.01, -0.12]])
     P, A, _, _, ep_new, *_ = point_update(p, F, cp, ee, ep, dt, 300.0, True, I3, I3)
     assert ep_new > ep  # the check runs on a plastic step
-    h = 1e-7
-    fd = np.zeros((3, 3, 3, 3))
-    for k in range(3):
-        for m in range(3):
-            d = np.zeros((3, 3))
-            d[k, m] = h
-            fd[:, :, k, m] = (point_update(p, F + d, cp, ee, ep, dt, 300.0, False, I3, I3)[0]
-                              - point_update(p, F - d, cp, ee, ep, dt, 300.0, False, I3,
-                                             I3)[0]) / (2 * h)
+    fd = _piola_differences(lambda f: point_update(p, f, cp, ee, ep, dt, 300.0, False, I3,
+                                                   I3)[0], F)
     np.testing.assert_allclose(A, fd, atol=1e-6 * np.abs(fd).max())
 
 
@@ -226,15 +230,8 @@ def test_the_network_tangent_equals_central_differences(T, dt) -> None:
     off = params.load("table7").packed()
     assert not np.allclose(P, point_update(off, F, cp, ee, ep, dt, T, False, F_old, B_old)[0])
     assert np.all(np.linalg.eigvalsh(B_new) > 0)
-    h = 1e-7
-    fd = np.zeros((3, 3, 3, 3))
-    for k in range(3):
-        for m in range(3):
-            d = np.zeros((3, 3))
-            d[k, m] = h
-            fd[:, :, k, m] = (point_update(p, F + d, cp, ee, ep, dt, T, False, F_old, B_old)[0]
-                              - point_update(p, F - d, cp, ee, ep, dt, T, False, F_old,
-                                             B_old)[0]) / (2 * h)
+    fd = _piola_differences(lambda f: point_update(p, f, cp, ee, ep, dt, T, False, F_old,
+                                                   B_old)[0], F)
     np.testing.assert_allclose(A, fd, atol=1e-6 * np.abs(fd).max())
     assert np.abs(P - P_jc).max() > 1e-3 * np.abs(P).max()  # the network's part counts
 

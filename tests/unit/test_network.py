@@ -303,7 +303,7 @@ def test_the_molten_point_follows_the_closed_form_extension_at_second_order() ->
         exact = _extension_stress(p, T, rate, c.strain / rate)
         errors.append(np.max(np.abs(c.stress_Pa - exact)) / np.max(exact))
     order = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
-    assert errors[-1] < 1e-3
+    assert errors[-1] < 2e-6  # 8e-7 measured
     assert np.all(order > 1.9), (errors, order)
 
 
@@ -325,4 +325,4 @@ def test_at_room_temperature_the_network_stress_adds_to_a_perfectly_plastic_yiel
     added = with_net.stress_Pa - without.stress_Pa
     yielded = without.plastic_strain > 0.05
     exact = _extension_stress(p, T, rate, with_net.strain / rate)
-    assert np.max(np.abs(added - exact)[yielded]) < 1e-3 * np.max(exact)
+    assert np.max(np.abs(added - exact)[yielded]) < 1e-5 * np.max(exact)  # 1e-7 measured
