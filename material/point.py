@@ -17,9 +17,10 @@ With a transient network (material/network.py, G_ref > 0) the point carries its 
 B beside the Johnson–Cook state: over each step B follows the step's stretch
 diag(d11, x, x) / dt (relaxing at the step's temperature), its Cauchy deviator G_N dev(B) adds
 to tau / J, and the lateral condition is on the sum. The network's dissipation does not heat
-the point: at 23-60 °C its relaxation time is 10 s or longer, and the tests fast enough to be
-adiabatic last under 100 ms. Without a network the arithmetic is the Johnson–Cook point's,
-bit for bit.
+the point: over a monotonic pull the work done on the network is at most the stored energy
+of its unrelaxed stretch, G_N / 2 (tr B - 3 - ln det B), 1.6 MJ/m3 at strain 1 and 23 °C,
+under 1 K, against the 10 K of Johnson–Cook's plastic work in the fast tests.
+Without a network the arithmetic is the Johnson–Cook point's, bit for bit.
 """
 
 from __future__ import annotations
