@@ -1,7 +1,7 @@
 """Benchmark: the six impact tests of the paper as one sweep (target: under 30 min on 2 cores).
 
-    python bench/sweep.py [--json] [--spacing-mm 0.4] [--model jc|extended] [--workers 2]
-                          [--out DIR]
+    python bench/sweep.py [--json] [--spacing-mm 0.4] [--model jc|extended]
+                          [--projectile rigid|deformable] [--workers 2] [--out DIR]
 
 Runs ``ionoheal impact --all`` (sph_impact.sweep.run_test on a Dask LocalCluster of
 ``--workers`` processes, one Numba thread each) in a fresh folder (a temporary one unless
@@ -27,11 +27,13 @@ from sph_impact.paper_tests import PAPER_IMPACT_TESTS, read_impact_tests  # noqa
 from sph_impact.sweep import SWEEP_SPACING_MM  # noqa: E402
 
 
-def sweep(out: Path, spacing_mm: float, workers: int, model: str = "jc") -> dict:
+def sweep(out: Path, spacing_mm: float, workers: int, model: str = "jc",
+          projectile: str = "rigid") -> dict:
     t0 = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()):  # its table: the figures come below
         code = ionoheal(["impact", "--all", "--spacing-mm", str(spacing_mm), "--model", model,
-                         "--workers", str(workers), "--quiet", "--out", str(out)])
+                         "--projectile", projectile, "--workers", str(workers), "--quiet",
+                         "--out", str(out)])
     wall = time.perf_counter() - t0
     if code != 0:
         raise SystemExit(code)
@@ -44,7 +46,8 @@ def sweep(out: Path, spacing_mm: float, workers: int, model: str = "jc") -> dict
     rows = {k: {"end_time_us": r["end_time_us"], "steps": r["steps"], "stop": r["stop"],
                 "healed": r["healed"], "measured_healed": tests[k].healed,
                 "wall_s": walls.get(k)} for k, r in results.items()}
-    return {"spacing_mm": spacing_mm, "model": model, "workers": workers,
+    return {"spacing_mm": spacing_mm, "model": model, "projectile": projectile,
+            "workers": workers,
             "wall_s": round(wall, 1),
             "matched": sum(r["healed"] == r["measured_healed"] for r in rows.values()),
             "tests": rows}
@@ -55,14 +58,16 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--spacing-mm", type=float, default=SWEEP_SPACING_MM)
     parser.add_argument("--model", default="jc", help="the plate model: jc or extended")
+    parser.add_argument("--projectile", default="rigid", choices=("rigid", "deformable"))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=None, help="keep the runs here")
     args = parser.parse_args()
     if args.out is not None:
-        report = sweep(args.out, args.spacing_mm, args.workers, args.model)
+        report = sweep(args.out, args.spacing_mm, args.workers, args.model, args.projectile)
     else:
         with tempfile.TemporaryDirectory() as tmp:
-            report = sweep(Path(tmp) / "sweep", args.spacing_mm, args.workers, args.model)
+            report = sweep(Path(tmp) / "sweep", args.spacing_mm, args.workers, args.model,
+                           args.projectile)
     if args.json:
         print(json.dumps(report))
         return

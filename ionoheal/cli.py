@@ -150,6 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the plate's material: jc (Table 7, the default), extended (Table 7 "
                         "plus the transient network, table7_network), or a preset or TOML "
                         "path")
+    p.add_argument("--projectile", choices=("rigid", "deformable"), default=None,
+                   help="the paper tests' sphere: rigid, held to the plate normal (the "
+                        "paper's, the default), or deformable aluminium 2024-T351")
     p.add_argument("--workers", type=int, default=None,
                    help="with --all: LocalCluster workers (default: one per core; 0: no Dask)")
     p.add_argument("--scheduler", default=None,

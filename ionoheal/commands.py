@@ -269,13 +269,17 @@ def cmd_impact(args: argparse.Namespace) -> int:
     if args.model is not None and args.case is not None:
         raise InputError("impact: --model sets the paper tests' plate; a case file names its "
                          "own materials")
+    if args.projectile is not None and args.case is not None:
+        raise InputError("impact: --projectile sets the paper tests' sphere; a case file "
+                         "names its own bodies")
+    projectile = args.projectile or "rigid"
     if (args.workers is not None or args.scheduler is not None) and not args.all:
         raise InputError("impact: --workers and --scheduler go with --all")
     from sph_impact.sweep import plate_material  # noqa: PLC0415
 
     model = plate_material(args.model or "jc")
     if args.all:
-        return _impact_sweep(args, model)
+        return _impact_sweep(args, model, projectile)
     if args.case is not None:
         case = sph_impact.load_case(args.case)
     else:
@@ -287,6 +291,7 @@ def cmd_impact(args: argparse.Namespace) -> int:
         case = sph_impact.paper_test_case(t.velocity_km_s, t.thickness_mm,
                                           t.projectile_diameter_mm, spacing_mm=args.spacing_mm,
                                           end_us=args.end_us, material=model,
+                                          rigid_projectile=projectile == "rigid",
                                           name=f"test{t.test}")
     case = case.with_overrides(spacing_mm=args.spacing_mm, end_us=args.end_us)
     return _run_sph(case, Path(args.out), not args.quiet, args.resume)
@@ -302,7 +307,7 @@ def _impact_explain(run_dir: Path) -> int:
     return 0
 
 
-def _impact_sweep(args: argparse.Namespace, model: str) -> int:
+def _impact_sweep(args: argparse.Namespace, model: str, projectile: str) -> int:
     """Every test of the table on Dask through the forward runner (each run resumable from
     its checkpoint, each finished one cached), then DIR/table6.md and the figure."""
     from calibration.forward import ForwardError, ForwardRunner  # noqa: PLC0415
@@ -322,12 +327,13 @@ def _impact_sweep(args: argparse.Namespace, model: str) -> int:
         with ForwardRunner(out / "cache", scheduler=args.scheduler, n_workers=args.workers,
                            progress=not args.quiet, log_path=out / "sweep.log") as runner:
             results = impact_sweep(runner, out, tests, spacing, model, args.end_us,
-                                   args.tests_file)
+                                   args.tests_file, projectile)
     except ForwardError as exc:  # a fault in a run: the others are kept, a rerun resumes
         print(f"ionoheal: error: {exc}", file=sys.stderr)
         return 1
     tests_name = args.tests_file or "the paper (sph_impact/data/impact_tests.csv)"
-    source = f"SPH, {model}, spacing {spacing:g} mm, tests of {tests_name}"
+    source = (f"SPH, {model}, {projectile} projectile, spacing {spacing:g} mm, tests of "
+              f"{tests_name}")
     files = sweep.write_sweep(out, tests, results, source)
     print((out / "table6.md").read_text())
     print("wrote " + ", ".join(str(f) for f in files))

@@ -13,13 +13,15 @@ from sph_impact.paper_tests import ImpactTest
 
 def impact_sweep(runner: ForwardRunner, out: Path, tests: Sequence[ImpactTest],
                  spacing_mm: float, model: str, end_us: float | None,
-                 tests_file: str | None) -> dict[int, dict]:
+                 tests_file: str | None, projectile: str = "rigid") -> dict[int, dict]:
     """Every test of ``tests`` into out/testN; test number -> result.json. Raises
     ForwardError (the finished runs kept) when a run fails."""
+    # the projectile only when it is not the default: the rigid sweeps' cache keys stay
+    extra = {} if projectile == "rigid" else {"projectile": projectile}
     tasks = [ForwardTask("sph_impact.sweep:run_test", {
         "test": t.test, "out_dir": str(out), "spacing_mm": spacing_mm, "model": model,
         "end_us": end_us, "tests_file": None if tests_file is None else
-        str(Path(tests_file).resolve())}) for t in tests]
+        str(Path(tests_file).resolve()), **extra}) for t in tests]
     return {t.test: r for t, r in zip(tests, runner.map(tasks), strict=True)}
 
 

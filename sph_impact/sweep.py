@@ -28,6 +28,10 @@ MELT_ZONE_KEY = "exit_melt_zone_diameter_mm"  # the observation column of impact
 # The plate models by the names of the healing comparison: the paper's Johnson–Cook (Table 7)
 # and the extended model, Table 7 plus the transient network (material/network.py).
 PLATE_MODELS = {"jc": "table7", "extended": "table7_network"}
+# The projectile: the paper's rigid sphere held to the plate normal (§2.5), or a deformable
+# aluminium 2024-T351 sphere (Johnson–Cook, sph_impact/materials), one of the named causes
+# the healing comparison switches (docs/healing.md).
+PROJECTILES = ("rigid", "deformable")
 
 
 def plate_material(model: str) -> str:
@@ -42,14 +46,17 @@ def run_directory(out_dir: str | Path, test: int) -> Path:
 
 def run_test(test: int, out_dir: str, spacing_mm: float = SWEEP_SPACING_MM,
              model: str = "table7", end_us: float | None = None,
-             tests_file: str | None = None) -> dict:
+             tests_file: str | None = None, projectile: str = "rigid") -> dict:
     """Run impact test ``test`` of the table into out_dir/testN, from its checkpoint when
-    one is there (a finished run is read back, not rerun); return its result.json."""
+    one is there (a finished run is read back, not rerun); return its result.json.
+    projectile: one of PROJECTILES."""
+    if projectile not in PROJECTILES:
+        raise ValueError(f"projectile: expected one of {PROJECTILES}, got {projectile!r}")
     tests = {t.test: t for t in read_impact_tests(tests_file or PAPER_IMPACT_TESTS)}
     t = tests[test]
     case = paper_test_case(t.velocity_km_s, t.thickness_mm, t.projectile_diameter_mm,
                            spacing_mm=spacing_mm, end_us=end_us, material=model,
-                           name=f"test{t.test}")
+                           rigid_projectile=projectile == "rigid", name=f"test{t.test}")
     return run_case(case, run_directory(out_dir, test), progress=False, resume=True)
 
 

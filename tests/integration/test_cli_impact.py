@@ -21,6 +21,10 @@ from tests.cli_runner import run_cli
     (["impact", "--explain", "o", "--test", "1"], "--explain DIR reads a finished run"),
     (["impact", "--explain", "o"], "o: expected a finished impact run"),
     (["impact", "--case", "missing.toml", "--out", "o"], "missing.toml: file not found"),
+    (["impact", "--case", "c.toml", "--projectile", "deformable", "--out", "o"],
+     "--projectile sets the paper tests' sphere; a case file names its own bodies"),
+    (["impact", "--test", "1", "--projectile", "soft", "--out", "o"],
+     "--projectile: invalid choice: 'soft'"),
     (["taylor", "--velocity-m-s", "-5", "--out", "o"], "velocity_m_s"),
     (["taylor", "--velocity-m-s", "130", "--wall-friction", "-0.1", "--out", "o"],
      "wall_friction: expected a number >= 0, got -0.1"),
@@ -84,3 +88,30 @@ def test_explain_names_the_state_of_the_hole_from_the_run(tmp_path) -> None:
     if not result["healed"]:
         assert f"throat radius {result['throat_radius_final_mm']:.3f} mm at the end" in text
     assert f"the plate lost {result['plate_mass_lost_mg']:.2f} mg" in text
+
+
+@pytest.mark.parametrize("projectile", ["rigid", "deformable"])
+def test_the_projectile_option_reaches_the_case_of_a_test_and_of_a_sweep(
+        tmp_path, monkeypatch, projectile) -> None:
+    """--projectile builds the paper tests' sphere as asked, for --test and for --all (the
+    runs themselves stubbed: only the case they are given is checked)."""
+    from ionoheal import commands  # noqa: PLC0415
+    from sph_impact import sweep  # noqa: PLC0415
+
+    seen = []
+
+    def capture(case, out_dir, *args, **kwargs):
+        seen.append(next(b.kind for b in case.bodies if b.name == "projectile"))
+        raise KeyboardInterrupt  # stop here: the case is what this test reads
+
+    monkeypatch.setattr(commands, "_run_sph", capture)
+    monkeypatch.setattr(sweep, "run_case", capture)
+    kind = "rigid_sphere" if projectile == "rigid" else "sphere"
+    stopped = run_cli("impact", "--test", "1", "--projectile", projectile, "--spacing-mm",
+                      "0.8", "--out", tmp_path / "one", check=False)
+    assert stopped.returncode == 130  # the command's answer to an interrupt
+    with pytest.raises(KeyboardInterrupt):
+        sweep.run_test(1, str(tmp_path / "all"), spacing_mm=0.8, projectile=projectile)
+    assert seen == [kind, kind]
+    with pytest.raises(ValueError, match="projectile: expected one of"):
+        sweep.run_test(1, str(tmp_path / "all"), spacing_mm=0.8, projectile="soft")
