@@ -28,6 +28,7 @@ from material import params  # noqa: E402
 from material.fileio import atomic_write_text  # noqa: E402
 from sph_impact import robustness  # noqa: E402
 from sph_impact.paper_tests import PAPER_IMPACT_TESTS, read_impact_tests  # noqa: E402
+from sph_impact.sweep import matches_table6  # noqa: E402
 
 DEFAULT_SPACING_MM = 0.5  # the spacing of the two models' comparison in docs/healing.md
 
@@ -64,7 +65,7 @@ def run(out: Path, material: str, spacing_mm: float, end_us: float | None, worke
         "material": mat.name, "spacing_mm": spacing_mm, "end_us": end_us,
         "workers": workers, "wall_s": round(wall, 1), "runs": len(tasks),
         "variants": {name: {
-            "matched": sum(bool(r[t.test]["healed"]) == t.healed for t in tests),
+            "matched": sum(matches_table6(t, r[t.test]) for t in tests),
             "tests": {str(t.test): {"healed": r[t.test]["healed"],
                                     "closure_time_us": r[t.test].get("closure_time_us"),
                                     "stop": r[t.test]["stop"],

@@ -24,7 +24,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # the workers inherit it
 
 from ionoheal.cli import main as ionoheal  # noqa: E402
 from sph_impact.paper_tests import PAPER_IMPACT_TESTS, read_impact_tests  # noqa: E402
-from sph_impact.sweep import SWEEP_SPACING_MM  # noqa: E402
+from sph_impact.sweep import SWEEP_SPACING_MM, matches_table6  # noqa: E402
 
 
 def sweep(out: Path, spacing_mm: float, workers: int, model: str = "jc",
@@ -44,12 +44,13 @@ def sweep(out: Path, spacing_mm: float, workers: int, model: str = "jc",
         walls[str(entry["kwargs"]["test"])] = entry["wall_s"]
     tests = {str(t.test): t for t in read_impact_tests(PAPER_IMPACT_TESTS)}
     rows = {k: {"end_time_us": r["end_time_us"], "steps": r["steps"], "stop": r["stop"],
-                "healed": r["healed"], "measured_healed": tests[k].healed,
+                "perforated": r["perforated"], "healed": r["healed"],
+                "measured_healed": tests[k].healed, "matches": matches_table6(tests[k], r),
                 "wall_s": walls.get(k)} for k, r in results.items()}
     return {"spacing_mm": spacing_mm, "model": model, "projectile": projectile,
             "workers": workers,
             "wall_s": round(wall, 1),
-            "matched": sum(r["healed"] == r["measured_healed"] for r in rows.values()),
+            "matched": sum(r["matches"] for r in rows.values()),
             "tests": rows}
 
 

@@ -387,7 +387,8 @@ def _impact_rows(tests: list, results: dict[int, dict]) -> list[dict]:
         rows.append({
             "test": t.test, "velocity_km_s": t.velocity_km_s, "thickness_mm": t.thickness_mm,
             "healed_measured": t.healed, "healed_simulated": bool(r["healed"]),
-            "match": bool(r["healed"]) == t.healed, "closure_time_us": r.get("closure_time_us"),
+            "perforated": bool(r["perforated"]), "match": sweep.matches_table6(t, r),
+            "closure_time_us": r.get("closure_time_us"),
             "stop": r.get("stop"), "end_time_us": r["end_time_us"],
             "melt_zone_measured_mm": measured_zone,
             "melt_zone_simulated_mm": r[sweep.MELT_ZONE_KEY],

@@ -7,6 +7,8 @@ TOML layout (every key has its unit in its name; MPa for stresses)::
     [elasticity]    T_K = [...]  E_MPa = [...]  nu  rho_kg_per_m3
     [eos]           s  gamma0  c0_m_per_s (optional: Eq. 7 from E at the first T point)
     [thermal]       cp_J_per_kgK beta latent_heat_J_per_kg T_solidus_K T_liquidus_K T_ref_K
+                    vaporization_enthalpy_J_per_kg vaporization_onset_K vaporization_end_K
+                    (optional: vaporization, off at enthalpy 0, material/thermal.py)
     [extensions.NAME]  coefficient = value ...   (see material.extensions.REGISTRY)
     [network]       G_ref_MPa T_ref_K relaxation_time_ref_s activation_energy_kJ_per_mol
                     decomposition_onset_K decomposition_end_K   (material/network.py)
@@ -74,7 +76,9 @@ class EquationOfState:
 
 @dataclass(frozen=True)
 class Thermal:
-    """Heat capacity, inelastic heat fraction and latent heat over the melting range (Table 5).
+    """Heat capacity, inelastic heat fraction and latent heat over the melting range (Table 5),
+    and the enthalpy of vaporization over its range (0, the default, switches it off; the
+    range's defaults are the network's decomposition window).
 
     cp = 2300 J/(kg K) is a polyethylene proxy: the paper gives no cp for Surlyn 8940.
     """
@@ -85,6 +89,13 @@ class Thermal:
     T_solidus_K: float = 296.0
     T_liquidus_K: float = 367.0
     T_ref_K: float = 296.0
+    vaporization_enthalpy_J_per_kg: float = 0.0
+    vaporization_onset_K: float = 620.0
+    vaporization_end_K: float = 720.0
+
+    @property
+    def vaporizes(self) -> bool:
+        return self.vaporization_enthalpy_J_per_kg > 0.0
 
 
 @dataclass(frozen=True)
@@ -160,6 +171,8 @@ class Material:
         p[layout.NU], p[layout.RHO] = el.nu, el.rho_kg_per_m3
         p[layout.CP: layout.T_REF + 1] = (th.cp_J_per_kgK, th.beta, th.latent_heat_J_per_kg,
                                           th.T_solidus_K, th.T_liquidus_K, th.T_ref_K)
+        p[layout.VAP_LATENT: layout.VAP_END + 1] = (
+            th.vaporization_enthalpy_J_per_kg, th.vaporization_onset_K, th.vaporization_end_K)
         p[layout.EOS_C0], p[layout.EOS_S] = self.c0_m_per_s, self.eos.s
         p[layout.EOS_GAMMA0] = self.eos.gamma0
         k = len(el.T_K)
@@ -220,6 +233,16 @@ def validate(mat: Material, source: str = "parameters") -> None:
            th.latent_heat_J_per_kg)
     _check(th.T_liquidus_K > th.T_solidus_K, source, "thermal.T_liquidus_K",
            f"> T_solidus_K = {th.T_solidus_K}", th.T_liquidus_K)
+    _check(th.vaporization_enthalpy_J_per_kg >= 0, source,
+           "thermal.vaporization_enthalpy_J_per_kg", ">= 0 (0: no vaporization)",
+           th.vaporization_enthalpy_J_per_kg)
+    if th.vaporizes:  # the ranges must not overlap: temperature_from_energy inverts in turn
+        _check(th.vaporization_onset_K >= th.T_liquidus_K, source,
+               "thermal.vaporization_onset_K", f">= T_liquidus_K = {th.T_liquidus_K}",
+               th.vaporization_onset_K)
+        _check(th.vaporization_end_K > th.vaporization_onset_K, source,
+               "thermal.vaporization_end_K", f"> vaporization_onset_K = "
+               f"{th.vaporization_onset_K}", th.vaporization_end_K)
     net = mat.network
     for key, (attr, _) in NETWORK_KEYS.items():
         value = getattr(net, attr)
@@ -401,7 +424,8 @@ def to_dict(mat: Material) -> dict:
         "elasticity": {"T_K": list(el.T_K), "E_MPa": [e / MPA for e in el.E_Pa], "nu": el.nu,
                        "rho_kg_per_m3": el.rho_kg_per_m3},
         "eos": eos,
-        "thermal": dataclasses.asdict(th),
+        "thermal": {k: v for k, v in dataclasses.asdict(th).items()
+                    if th.vaporizes or not k.startswith("vaporization_")},
     }
     if mat.extensions:
         doc["extensions"] = {k: dict(v) for k, v in mat.extensions.items()}

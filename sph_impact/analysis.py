@@ -38,17 +38,33 @@ def projectile_velocity(state: State, case: ImpactCase) -> float:
     d = _shot_direction(case)
     if case.bodies[k].kind == "rigid_sphere":
         return float(sphere_velocity_at_step(state) @ d)
-    sel = state.body == k
-    v = velocity_at_step(state)[sel]
-    return float(np.sum(state.m[sel, None] * v, axis=0) @ d / np.sum(state.m[sel]))
+    mass, momentum, _ = _body_moments(state, k)
+    return float(momentum @ d / mass)
 
 
 def projectile_position(state: State, case: ImpactCase) -> np.ndarray:
+    """Centre of the projectile [m] (of mass if deformable)."""
     k = projectile_index(case)
     if case.bodies[k].kind == "rigid_sphere":
         return state.sphere.center
+    mass, _, moment = _body_moments(state, k)
+    return moment / mass
+
+
+def _body_moments(state: State, k: int) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass, momentum and first moment of body k, its particles taken out of the run
+    (state.removed_by_body, flying on at the velocity they left with) included."""
     sel = state.body == k
-    return np.sum(state.m[sel, None] * state.x[sel], axis=0) / np.sum(state.m[sel])
+    m = state.m[sel]
+    mass = float(m.sum())
+    momentum = np.sum(m[:, None] * velocity_at_step(state)[sel], axis=0)
+    moment = np.sum(m[:, None] * state.x[sel], axis=0)
+    if k < len(state.removed_by_body):
+        r = state.removed_by_body[k]
+        mass += float(r[0])
+        momentum = momentum + r[1:4]
+        moment = moment + r[4:7] + r[1:4] * state.t - r[7:10]
+    return mass, momentum, moment
 
 
 def projectile_passed(state: State, case: ImpactCase) -> bool:

@@ -19,7 +19,13 @@ hundreds of microseconds. Once they cannot reach the plate they are taken out:
   added to the gap; its contact is then switched off (:func:`sph_impact.state.retire_sphere`):
   it flies on, its kinetic energy kept, and the contact stops limiting the time step.
 
-The plate's own particles are never removed, however hot or fast.
+- **Vapour.** With a material that vaporizes (material/thermal.py: an enthalpy of
+  vaporization over a temperature range), a particle past the end of its range has taken up
+  the whole enthalpy and is gas: it is removed at the same checks, before the pieces are
+  found, its mass booked as vaporized too. Gas exerts no stress in this model (its pressure
+  while it expands is left out), so it is taken out rather than run on as a fluid.
+
+Otherwise the plate's own particles are never removed, however hot or fast.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from material import layout
 from sph_impact import closure
 from sph_impact.kernels import SUPPORT
 from sph_impact.state import State, remove, retire_sphere, velocity_at_step
@@ -37,11 +44,21 @@ GAP = 2.0  # kernel supports (2h each) between a departed piece and the plate's 
 
 @dataclass(frozen=True)
 class Departure:
-    """What one call took out: particles and their mass [kg]; the sphere's contact ended."""
+    """What one call took out: particles and their mass [kg] (vapour included), the vapour
+    alone, and whether the sphere's contact ended."""
 
     particles: int
     mass_kg: float
     sphere: bool
+    vapour_particles: int = 0
+    vapour_mass_kg: float = 0.0
+
+
+def vaporized(state: State) -> np.ndarray:
+    """Mask of the particles at or past the end of their material's vaporization range (none
+    for a material without one)."""
+    p = state.materials[state.mat]
+    return (p[:, layout.VAP_LATENT] > 0.0) & (state.T >= p[:, layout.VAP_END])
 
 
 def departed(state: State, plate: int, plate_center_xy: tuple[float, float],
@@ -86,10 +103,16 @@ def departed(state: State, plate: int, plate_center_xy: tuple[float, float],
 
 def remove_departed(state: State, plate: int, plate_center_xy: tuple[float, float],
                     plate_half_width: float) -> Departure:
-    """Find what has departed and take it out of the run (see the module's rules)."""
+    """Take the vapour out, then find what has departed and take it out too (see the
+    module's rules)."""
+    vapour = vaporized(state)
+    vapour_mass = float(state.m[vapour].sum())
+    remove(state, vapour)
     gone, sphere_gone = departed(state, plate, plate_center_xy, plate_half_width)
     mass = float(state.m[gone].sum())
     remove(state, gone)
     if sphere_gone:
         retire_sphere(state)
-    return Departure(int(gone.sum()), mass, sphere_gone)
+    n_vapour = int(vapour.sum())
+    return Departure(int(gone.sum()) + n_vapour, mass + vapour_mass, sphere_gone, n_vapour,
+                     vapour_mass)

@@ -24,6 +24,7 @@ from material import params
 from material.fileio import InputError, atomic_write_bytes
 from material.params import NETWORK_KEYS, Material
 from sph_impact.paper_tests import ImpactTest
+from sph_impact.sweep import VERDICTS, matches_table6, verdict
 
 BASE = "base"
 
@@ -80,19 +81,18 @@ def verdict_rows(mat: Material, tests: Sequence[ImpactTest],
                  results: dict[str, dict[int, dict]]) -> list[dict]:
     """Per test: the measured outcome, the base verdict, and per ranged key the verdict at
     each end, whether the base verdict holds over the whole range, and the keys that turn it.
-    results: variant name -> test number -> result.json."""
+    Verdicts are sweep.VERDICTS. results: variant name -> test number -> result.json."""
     rows = []
     for t in tests:
-        base = bool(results[BASE][t.test]["healed"])
+        base = verdict(results[BASE][t.test])
         by_key, turns = {}, []
         for key in mat.network.ranges:
-            ends = {end: bool(results[f"{key}@{end}"][t.test]["healed"])
-                    for end in ("low", "high")}
+            ends = {end: verdict(results[f"{key}@{end}"][t.test]) for end in ("low", "high")}
             by_key[key] = ends
-            turns += [f"{key}@{end}" for end, healed in ends.items() if healed != base]
-        rows.append({"test": t.test, "measured_healed": t.healed, "base_healed": base,
-                     "base_matches": base == t.healed, "ends": by_key, "turned_by": turns,
-                     "holds_over_all_ranges": not turns})
+            turns += [f"{key}@{end}" for end, v in ends.items() if v != base]
+        rows.append({"test": t.test, "measured_healed": t.healed, "base_verdict": base,
+                     "base_matches": matches_table6(t, results[BASE][t.test]),
+                     "ends": by_key, "turned_by": turns, "holds_over_all_ranges": not turns})
     return rows
 
 
@@ -101,7 +101,7 @@ def _word(healed: bool) -> str:
 
 
 def _closure(result: dict) -> str:
-    value = result.get("closure_time_us")
+    value = result.get("closure_time_us") if result["perforated"] else None
     return "" if value is None or not math.isfinite(value) else f" ({value:.0f} µs)"
 
 
@@ -118,9 +118,9 @@ def robustness_markdown(mat: Material, tests: Sequence[ImpactTest],
     by_name = {v.name: v for v in variants(mat)}
     for name in names:
         v = by_name[name]
-        cells = [_word(bool(results[name][t.test]["healed"])) + _closure(results[name][t.test])
+        cells = [verdict(results[name][t.test]) + _closure(results[name][t.test])
                  for t in tests]
-        matched = sum(bool(results[name][t.test]["healed"]) == t.healed for t in tests)
+        matched = sum(matches_table6(t, results[name][t.test]) for t in tests)
         value = "set" if v.value is None else f"{v.value:g}"
         lines.append(f"| {name} | {value} | " + " | ".join(cells) + f" | {matched} of "
                      f"{len(tests)} |")
@@ -128,7 +128,7 @@ def robustness_markdown(mat: Material, tests: Sequence[ImpactTest],
               "turned by |", "|---:|---|---|---|---|---|"]
     for row in verdict_rows(mat, tests, results):
         lines.append(f"| {row['test']} | {_word(row['measured_healed'])} | "
-                     f"{_word(row['base_healed'])} | {'yes' if row['base_matches'] else 'no'} "
+                     f"{row['base_verdict']} | {'yes' if row['base_matches'] else 'no'} "
                      f"| {'yes' if row['holds_over_all_ranges'] else 'no'} | "
                      f"{', '.join(row['turned_by']) or '–'} |")
     return "\n".join(lines) + "\n"
@@ -137,7 +137,7 @@ def robustness_markdown(mat: Material, tests: Sequence[ImpactTest],
 def robustness_png(path: Path, mat: Material, tests: Sequence[ImpactTest],
                    results: dict[str, dict[int, dict]], title: str) -> None:
     """The grid of verdicts: a row per test, a column per variant; green healed, red open,
-    a dot where the verdict matches Table 6's measurement."""
+    grey not perforated, a dot where the verdict matches Table 6's measurement."""
     import matplotlib  # noqa: PLC0415 - figures only when asked
 
     matplotlib.use("Agg")
@@ -145,18 +145,19 @@ def robustness_png(path: Path, mat: Material, tests: Sequence[ImpactTest],
     from matplotlib.colors import ListedColormap  # noqa: PLC0415
 
     names = [v.name for v in variants(mat)]
-    grid = [[float(results[n][t.test]["healed"]) for n in names] for t in tests]
+    grid = [[VERDICTS.index(verdict(results[n][t.test])) for n in names] for t in tests]
     fig, ax = plt.subplots(figsize=(1.0 + 0.55 * len(names), 1.2 + 0.45 * len(tests)),
                            dpi=120)
-    ax.imshow(grid, cmap=ListedColormap(["#d62728", "#2ca02c"]), vmin=0, vmax=1,
-              aspect="auto")
+    ax.imshow(grid, cmap=ListedColormap(["#2ca02c", "#d62728", "#7f7f7f"]), vmin=0,
+              vmax=len(VERDICTS) - 1, aspect="auto")
     for i, t in enumerate(tests):
         for j, n in enumerate(names):
-            if bool(results[n][t.test]["healed"]) == t.healed:
+            if matches_table6(t, results[n][t.test]):
                 ax.plot(j, i, "o", color="white", markersize=5)
     ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=7)
     ax.set_yticks(range(len(tests)), [f"test {t.test}" for t in tests], fontsize=8)
-    ax.set_title(f"{title}\ngreen healed, red open; dot: matches Table 6", fontsize=8)
+    ax.set_title(f"{title}\ngreen healed, red open, grey not perforated; dot: matches "
+                 "Table 6", fontsize=8)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png")

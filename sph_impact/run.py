@@ -100,7 +100,7 @@ def _save(path: Path, state: State, meta: dict) -> None:
     arrays["history"] = np.array(meta["history"], float).reshape(-1, len(HISTORY))
     arrays["closure"] = np.array(meta["closure"], float).reshape(-1, len(CLOSURE))
     arrays["long_run"] = np.array([meta["removed"], meta["passed_us"], meta["next_closure_us"],
-                                   meta["next_departure_us"]], float)
+                                   meta["next_departure_us"], meta["vaporized_kg"]], float)
     arrays["meta"] = np.array([meta["e0"], meta["frame"]])
     arrays["domain"] = meta["domain"]
     arrays["fingerprint"] = np.array(meta["fingerprint"])
@@ -119,9 +119,10 @@ def load_checkpoint(path: Path) -> tuple[State, dict]:
             "fingerprint": str(arrays["fingerprint"]),
             "closure": [list(r) for r in arrays["closure"]],
             "stop": str(arrays["stop"]) or None}
-    removed, passed, next_closure, next_departure = arrays["long_run"]
+    removed, passed, next_closure, next_departure, *vaporized = arrays["long_run"]
     meta.update(removed=int(removed), passed_us=float(passed),
-                next_closure_us=float(next_closure), next_departure_us=float(next_departure))
+                next_closure_us=float(next_closure), next_departure_us=float(next_departure),
+                vaporized_kg=float(vaporized[0]) if vaporized else 0.0)
     return from_arrays(arrays), meta
 
 
@@ -154,7 +155,7 @@ def run_case(case: ImpactCase, out_dir: Path, progress: bool = True, resume: boo
         meta = {"history": [], "e0": analysis.total_energy_J(analysis.energies(state)),
                 "frame": 0, "domain": _domain(case, state), "fingerprint": fp,
                 "closure": [], "removed": 0, "passed_us": math.nan, "next_closure_us": 0.0,
-                "next_departure_us": 0.0, "stop": None}
+                "next_departure_us": 0.0, "vaporized_kg": 0.0, "stop": None}
     if initial is None:
         from sph_impact.state import copy
 
@@ -229,6 +230,7 @@ def _long_run(state: State, case: ImpactCase, meta: dict, axis_xy: tuple[float, 
         gone = departure.remove_departed(state, k, plate.center_m[:2],
                                          0.5 * min(plate.size_m[:2]))
         meta["removed"] += gone.particles
+        meta["vaporized_kg"] += gone.vapour_mass_kg
         meta["next_departure_us"] = t_us + nc.departure_every_us
     if nc.closure_every_us <= 0 or t_us < meta["next_closure_us"]:
         return
@@ -262,6 +264,7 @@ def _long_run_result(case: ImpactCase, state: State, meta: dict) -> dict:
         "closure_time_us": None if closed_at is None else closed_at * 1e6,
         "removed_particles": meta["removed"],
         "removed_mass_mg": state.mass_removed * 1e6,
+        "plate_mass_vaporized_mg": meta["vaporized_kg"] * 1e6,
     }
 
 

@@ -25,6 +25,12 @@ PARTICLE_FIELDS = (
 # the network's conformation I and stress 0, what a material without a network keeps.
 OPTIONAL_FIELDS = {"B": lambda n: np.tile(np.eye(3), (n, 1, 1)),
                    "s_net": lambda n: np.zeros((n, 3, 3))}
+# Columns of State.removed_by_body: what was taken out of a body, summed over its particles
+# at the time each was taken out: mass m, momentum m v, first moment m x, and m v t, so that
+# its ballistic first moment at time t is  m x + m v t - m v t_out  (analysis.py).
+REMOVED_COLUMNS = ("m", "mv_x", "mv_y", "mv_z", "mx_x", "mx_y", "mx_z", "mvt_x", "mvt_y",
+                   "mvt_z")
+REMOVED_WIDTH = len(REMOVED_COLUMNS)
 
 
 @dataclass
@@ -93,6 +99,10 @@ class State:
     energy_removed: float = 0.0
     mass_removed: float = 0.0
     momentum_removed: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    # the same per body, a row each (REMOVED_COLUMNS), so that a body taken out in part or
+    # whole (a deformable projectile once through) keeps its velocity and position: nothing
+    # acts on what was taken out, so it flies on at the velocity it left with
+    removed_by_body: np.ndarray = field(default_factory=lambda: np.zeros((0, REMOVED_WIDTH)))
     # scratch, rebuilt every step (not part of a checkpoint)
     scratch: dict = field(default_factory=dict, repr=False)
 
@@ -132,6 +142,12 @@ def remove(state: State, gone: np.ndarray) -> None:
         + float(m @ state.e[gone])
     state.mass_removed += float(m.sum())
     state.momentum_removed = state.momentum_removed + m @ v
+    body = state.body[gone]
+    rows = np.zeros((max(len(state.removed_by_body), int(body.max()) + 1), REMOVED_WIDTH))
+    rows[: len(state.removed_by_body)] = state.removed_by_body
+    mv = m[:, None] * v
+    np.add.at(rows, body, np.column_stack([m, mv, m[:, None] * state.x[gone], mv * state.t]))
+    state.removed_by_body = rows
     keep = ~gone
     for name in PARTICLE_FIELDS:
         setattr(state, name, np.compress(keep, getattr(state, name), axis=0))
@@ -193,6 +209,7 @@ def to_arrays(state: State) -> dict[str, np.ndarray]:
     out["impulse_held"] = state.impulse_held
     out["impulse_contact"] = state.impulse_contact
     out["momentum_removed"] = state.momentum_removed
+    out["removed_by_body"] = state.removed_by_body
     if state.sphere is not None:
         sp = state.sphere
         out["sphere_vectors"] = np.stack([sp.center, sp.velocity, sp.accel, sp.axis])
@@ -217,6 +234,8 @@ def from_arrays(arrays: dict[str, np.ndarray]) -> State:
     state.impulse_contact = np.array(arrays["impulse_contact"])
     state.energy_removed, state.mass_removed = float(sc[10]), float(sc[11])
     state.momentum_removed = np.array(arrays["momentum_removed"])
+    if "removed_by_body" in arrays:  # a checkpoint without it: nothing taken out per body
+        state.removed_by_body = np.array(arrays["removed_by_body"]).reshape(-1, REMOVED_WIDTH)
     if "sphere_vectors" in arrays:
         vec, ss = arrays["sphere_vectors"], arrays["sphere_scalars"]
         state.sphere = RigidSphere(center=vec[0].copy(), velocity=vec[1].copy(),

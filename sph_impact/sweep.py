@@ -12,6 +12,7 @@ import csv
 import io
 import json
 import math
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -66,6 +67,23 @@ def _fmt(value: float | None, digits: int = 2) -> str:
     return f"{value:.{digits}f}"
 
 
+VERDICTS = ("healed", "open", "not perforated")
+
+
+def verdict(result: dict) -> str:
+    """A run's outcome, one of VERDICTS: its hole closed, open, or no hole made."""
+    if not result["perforated"]:
+        return "not perforated"
+    return "healed" if result["healed"] else "open"
+
+
+def matches_table6(t: ImpactTest, result: dict) -> bool:
+    """Whether a run gives test t's Table 6 outcome. Every plate of the tests was perforated
+    (craters and melt zones on both sides, paper §3.1), and Table 6's healing is the closure
+    of that hole: a run whose projectile did not get through matches neither outcome."""
+    return verdict(result) == ("healed" if t.healed else "open")
+
+
 def measured_melt_zone(t: ImpactTest) -> float | None:
     text = t.observations.get(MELT_ZONE_KEY, "")
     return float(text) if text else None
@@ -86,14 +104,16 @@ def table6_markdown(tests: Sequence[ImpactTest], results: dict[int, dict], sourc
     matched = 0
     for t in tests:
         r = results[t.test]
-        matched += r["healed"] == t.healed
+        matched += matches_table6(t, r)
+        simulated = {"healed": "yes", "open": "no"}.get(verdict(r), verdict(r))
         lines.append(
             f"| {t.test} | {t.velocity_km_s:g} | {t.thickness_mm:g} | "
-            f"{'yes' if t.healed else 'no'} | {'yes' if r['healed'] else 'no'} | "
+            f"{'yes' if t.healed else 'no'} | {simulated} | "
             f"{_fmt(r.get('closure_time_us'), 1)} | {r.get('stop', '–')} at "
             f"{r['end_time_us']:.0f} µs | {_fmt(measured_melt_zone(t), 1)} | "
             f"{_fmt(r[MELT_ZONE_KEY])} | {_fmt(r['v_out_km_s'])} |")
-    lines += ["", f"Healing outcomes matched: **{matched} of {len(tests)}**.", ""]
+    lines += ["", f"Healing outcomes matched: **{matched} of {len(tests)}** (a run that "
+              "does not perforate matches neither outcome).", ""]
     return "\n".join(lines)
 
 
@@ -119,7 +139,7 @@ def open_area_png(path: Path, runs: dict[int, Path], title: str) -> None:
     ax_area.set_ylabel("open line-of-sight area [mm²]")
     ax_throat.set_ylabel("throat radius [mm]")
     ax_throat.set_xlabel("time [µs]")
-    ax_area.set_title(title)
+    ax_area.set_title(textwrap.fill(title, 80), fontsize=9)  # the source names the model
     ax_area.legend(ncol=3, fontsize=8)
     fig.tight_layout()
     buf = io.BytesIO()

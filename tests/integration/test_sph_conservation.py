@@ -230,6 +230,37 @@ def test_table7_is_loadable_with_pe_hugoniot() -> None:
     assert dataclasses.replace(pe, eos=t7.eos, name=t7.name) == t7
 
 
+def test_table7_is_loadable_with_vaporization() -> None:
+    vap = resolve_material("table7_vaporization", None, "test", "material")
+    t7 = params.load("table7")
+    assert vap.thermal.vaporization_enthalpy_J_per_kg == 1e6
+    assert (vap.thermal.vaporization_onset_K, vap.thermal.vaporization_end_K) == (620.0, 720.0)
+    assert dataclasses.replace(vap, thermal=t7.thermal, name=t7.name) == t7
+
+
+def test_a_vaporizing_plate_loses_its_gas_and_keeps_the_energy_balance(tmp_path) -> None:
+    """Test 4 (3.9 km/s) at 0.5 mm to 1.2 us: the shocked plate under the sphere passes
+    720 K within the first microsecond. With table7_vaporization that gas is taken out at the
+    first check, booked, and the balance closes as well as Table 7's run of the same."""
+    out = {}
+    for material in ("table7", "table7_vaporization"):
+        case = paper_test_case(3.9, 2.0, 1.5, spacing_mm=0.5, end_us=1.2, plate_mm=6.0,
+                               material=material)
+        out[material] = run_case(case, tmp_path / material, progress=False)
+    t7, vap = out["table7"], out["table7_vaporization"]
+    assert t7["plate_mass_vaporized_mg"] == 0.0
+    particle_mg = 950.0 * 0.5e-3 ** 3 * 1e6
+    n_vapour = vap["plate_mass_vaporized_mg"] / particle_mg
+    assert n_vapour == pytest.approx(round(n_vapour), abs=1e-9) and n_vapour >= 4
+    assert vap["removed_particles"] >= round(n_vapour)
+    assert vap["plate_mass_lost_mg"] >= vap["plate_mass_vaporized_mg"]
+    assert vap["energy"]["removed_J"] > 0.0 == t7["energy"]["removed_J"]
+    # the gas carries 28 % of the energy (10.7 of 37.4 J): unbooked, it would move the
+    # balance by that much; booked, the two runs' balances (-1.02, -1.08 %) differ by 0.05 %
+    err, err_t7 = (r["energy"]["balance_error_percent"] for r in (vap, t7))
+    assert abs(err - err_t7) < 0.25, (err, err_t7)
+
+
 def _sheared_melt(material: str) -> tuple[float, float, float, float]:
     """A free 4 mm block of ``material`` at 450 K sheared at 5000 1/s for 30 us at 0.5 mm:
     (kinetic energy at the start, at the end, the network's stored energy at the end, the

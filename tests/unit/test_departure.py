@@ -93,6 +93,58 @@ def test_removal_keeps_the_energy_mass_and_momentum_accounts() -> None:
     np.testing.assert_allclose(st.m @ st.v + st.momentum_removed, momentum, rtol=1e-14)
 
 
+def test_vapour_is_taken_out_with_its_energy_and_only_where_the_material_vaporizes() -> None:
+    vap = paper_test_case(1.93, 2.0, 1.5, spacing_mm=0.5, end_us=1.0, plate_mm=6.0,
+                          material="table7_vaporization")
+    for case, vaporizes in ((vap, True), (CASE, False)):
+        st = build_state(case)
+        st.dt_prev = 0.0
+        hot = _clump(st, 2)
+        st.T[hot] = 720.0  # the end of table7_vaporization's range: gas
+        st.T[_clump(st, 4)[:3]] = 719.0  # still taking up enthalpy: stays
+        st.e[hot] = 2.5e6
+        before = analysis.total_energy_J(analysis.energies(st))
+        mass, n = st.m.sum(), st.n
+        out = departure.remove_departed(st, PLATE, (0.0, 0.0), HALF_WIDTH)
+        assert out.vapour_particles == (hot.size if vaporizes else 0)
+        assert out.particles == out.vapour_particles and st.n == n - out.particles
+        assert out.vapour_mass_kg == pytest.approx(mass - st.m.sum(), rel=1e-14)
+        after = analysis.total_energy_J(analysis.energies(st))
+        assert after == pytest.approx(before, rel=1e-14)
+
+
+def test_a_deformable_projectile_taken_out_keeps_its_velocity_and_flies_on() -> None:
+    """The exit speed and the perforation of a deformable sphere read its particles taken
+    out too: part of it taken out, then all of it, then 2 us later it is 2 us further on."""
+    case = paper_test_case(1.93, 2.0, 1.5, spacing_mm=0.5, end_us=1.0, plate_mm=6.0,
+                           rigid_projectile=False)
+    st = build_state(case)
+    st.dt_prev = 0.0
+    k = analysis.projectile_index(case)
+    sphere = np.flatnonzero(st.body == k)
+    rng = np.random.default_rng(3)
+    st.v[sphere] += rng.normal(0.0, 50.0, (sphere.size, 3))  # a spread, as a broken sphere
+    v0 = analysis.projectile_velocity(st, case)
+    x0 = analysis.projectile_position(st, case)
+    mean_v = (st.m[sphere] @ st.v[sphere]) / st.m[sphere].sum()
+    first = np.zeros(st.n, bool)
+    first[sphere[: sphere.size // 3]] = True
+    remove(st, first)
+    plate_bit = np.zeros(st.n, bool)
+    plate_bit[_clump(st)] = True  # then a piece of the plate (body 0): the rows stay apart
+    plate_mass = float(st.m[plate_bit].sum())
+    remove(st, plate_bit)
+    assert st.removed_by_body[PLATE, 0] == pytest.approx(plate_mass, rel=1e-14)
+    st.t += 1e-6
+    st.x[st.body == k] += 1e-6 * st.v[st.body == k]  # the rest flies on too
+    remove(st, st.body == k)
+    assert not (st.body == k).any()
+    st.t += 2e-6
+    assert analysis.projectile_velocity(st, case) == pytest.approx(v0, rel=1e-12)
+    np.testing.assert_allclose(analysis.projectile_position(st, case), x0 + 3e-6 * mean_v,
+                               rtol=0, atol=1e-12)
+
+
 def test_a_retired_sphere_keeps_its_energy_and_no_longer_limits_the_step() -> None:
     st = _state()
     before = analysis.total_energy_J(analysis.energies(st))

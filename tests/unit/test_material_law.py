@@ -1,5 +1,6 @@
 """The material law against closed forms (paper Eqs. 1, 2, 5, 6, 7)."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -105,6 +106,31 @@ def test_energy_temperature_inverse_and_latent_heat(table7: Material) -> None:
     de = thermal.energy_from_temperature(p, 367.0) - thermal.energy_from_temperature(p, 296.0)
     assert de == pytest.approx(2300.0 * 71.0 + 20800.0, rel=1e-14)
     assert thermal.melt_fraction(p, 331.5) == pytest.approx(0.5)
+
+
+def _vaporizing(mat: Material, enthalpy_J_per_kg: float = 1e6) -> np.ndarray:
+    return dataclasses.replace(mat, thermal=dataclasses.replace(
+        mat.thermal, vaporization_enthalpy_J_per_kg=enthalpy_J_per_kg)).packed()
+
+
+def test_vaporization_takes_up_its_enthalpy_over_its_range(table7: Material) -> None:
+    p, p0 = _vaporizing(table7), table7.packed()
+    # below the range the energy and its inverse are the melting model's, bit for bit
+    for T in (250.0, 296.0, 331.5, 367.0, 500.0, 620.0):
+        e = thermal.energy_from_temperature(p, T)
+        assert e == thermal.energy_from_temperature(p0, T)
+        assert thermal.temperature_from_energy(p, e) == thermal.temperature_from_energy(p0, e)
+    # across it: cp dT plus the whole enthalpy, uniformly; past it cp alone; exact inverse
+    de = thermal.energy_from_temperature(p, 720.0) - thermal.energy_from_temperature(p, 620.0)
+    assert de == pytest.approx(2300.0 * 100.0 + 1e6, rel=1e-14)
+    half = thermal.energy_from_temperature(p, 670.0) - thermal.energy_from_temperature(p, 620.0)
+    assert half == pytest.approx(0.5 * de, rel=1e-14)
+    assert thermal.vapour_fraction(p, 670.0) == 0.5 and thermal.vapour_fraction(p0, 800.0) == 0
+    past = thermal.energy_from_temperature(p, 900.0) - thermal.energy_from_temperature(p, 720.0)
+    assert past == pytest.approx(2300.0 * 180.0, rel=1e-14)
+    for T in (620.0, 621.0, 670.0, 719.9, 720.0, 900.0):
+        e = thermal.energy_from_temperature(p, T)
+        assert thermal.temperature_from_energy(p, e) == pytest.approx(T, rel=1e-14)
 
 
 def test_packed_layout_carries_the_dataclass_values(table7: Material) -> None:

@@ -1,10 +1,12 @@
 """Parameter sets: the paper's presets, TOML round trip, validation on load."""
 
+import dataclasses
 import math
 
+import numpy as np
 import pytest
 
-from material import extensions, params
+from material import extensions, layout, params
 from material.elasticity import moduli
 from material.johnson_cook import flow_stress
 from material.params import ParameterError
@@ -43,6 +45,18 @@ def test_toml_round_trip_is_exact(tmp_path, table7) -> None:
     assert (again.packed() == mat.packed()).all()
 
 
+def test_vaporization_round_trips_and_stays_out_of_sets_without_it(tmp_path, table7) -> None:
+    vap = dataclasses.replace(table7, thermal=dataclasses.replace(
+        table7.thermal, vaporization_enthalpy_J_per_kg=1e6))
+    assert vap.thermal.vaporizes and not table7.thermal.vaporizes
+    again = params.load(params.save(vap, tmp_path / "vap.toml"))
+    assert again == vap and (again.packed() == vap.packed()).all()
+    assert "vaporization_enthalpy_J_per_kg = 1000000.0" in params.dumps(vap)
+    assert "vaporization" not in params.dumps(table7)  # the sets without it read as before
+    off = np.r_[:layout.VAP_LATENT, layout.VAP_END + 1:len(vap.packed())]
+    assert (vap.packed()[off] == table7.packed()[off]).all()
+
+
 def test_derived_values_printed_with_the_set(table7) -> None:
     d = params.derived(table7)
     assert d["c0_m_per_s"] == pytest.approx(703.4755, rel=1e-6)
@@ -73,6 +87,15 @@ def _write(tmp_path, text: str):
      "extensions.continuous_transition.depth: expected a number in [0.0, 0.9]"),
     (lambda t: t.replace("C = 0.1367", "C = 'x'"), "expected numbers"),
     (lambda t: t + "\n[oops\n", "not valid TOML"),
+    (lambda t: t.replace("T_ref_K = 296.0", "T_ref_K = 296.0\n"
+                         "vaporization_enthalpy_J_per_kg = -1.0"),
+     "thermal.vaporization_enthalpy_J_per_kg: expected >= 0"),
+    (lambda t: t.replace("T_ref_K = 296.0", "T_ref_K = 296.0\n"
+                         "vaporization_enthalpy_J_per_kg = 1e6\nvaporization_onset_K = 350.0"),
+     "thermal.vaporization_onset_K: expected >= T_liquidus_K = 367.0"),
+    (lambda t: t.replace("T_ref_K = 296.0", "T_ref_K = 296.0\n"
+                         "vaporization_enthalpy_J_per_kg = 1e6\nvaporization_end_K = 600.0"),
+     "thermal.vaporization_end_K: expected > vaporization_onset_K = 620.0"),
 ])
 def test_bad_parameter_files_name_file_and_key(tmp_path, edit, message) -> None:
     path = _write(tmp_path, edit)
