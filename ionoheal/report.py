@@ -157,7 +157,8 @@ TABLE6_HEADER = ["test", "v [km/s]", "plate [mm]", "healed, measured", "healed, 
 
 def _table6_rows(rows: list[dict]) -> list[list[str]]:
     return [[str(r["test"]), general(r["velocity_km_s"], 3), general(r["thickness_mm"], 3),
-             yes_no(r["healed_measured"]), yes_no(r["healed_simulated"]),
+             yes_no(r["healed_measured"]),
+             yes_no(r["healed_simulated"]) if r["perforated"] else "not perforated",
              fixed(r["closure_time_us"], 1), f"{r['stop']} at {fixed(r['end_time_us'], 0)} µs",
              fixed(r["melt_zone_measured_mm"], 1), fixed(r["melt_zone_simulated_mm"], 2),
              fixed(r["melt_zone_difference_pct"], 0, sign=True), fixed(r["v_out_km_s"], 2),
