@@ -24,7 +24,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # the workers inherit it
 
 from ionoheal.cli import main as ionoheal  # noqa: E402
 from sph_impact.paper_tests import PAPER_IMPACT_TESTS, read_impact_tests  # noqa: E402
-from sph_impact.sweep import SWEEP_SPACING_MM, matches_table6  # noqa: E402
+from sph_impact.sweep import PROJECTILES, SWEEP_SPACING_MM, matches_table6  # noqa: E402
 
 
 def sweep(out: Path, spacing_mm: float, workers: int, model: str = "jc",
@@ -59,7 +59,7 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--spacing-mm", type=float, default=SWEEP_SPACING_MM)
     parser.add_argument("--model", default="jc", help="the plate model: jc or extended")
-    parser.add_argument("--projectile", default="rigid", choices=("rigid", "deformable"))
+    parser.add_argument("--projectile", default="rigid", choices=PROJECTILES)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=None, help="keep the runs here")
     args = parser.parse_args()

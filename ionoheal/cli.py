@@ -150,6 +150,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the plate's material: jc (Table 7, the default), extended (Table 7 "
                         "plus the transient network, table7_network), or a preset or TOML "
                         "path")
+    # sph_impact.sweep.PROJECTILES, spelt out: the parser does not import the solver
+    # (tests/integration/test_cli_impact.py checks the two agree)
     p.add_argument("--projectile", choices=("rigid", "deformable"), default=None,
                    help="the paper tests' sphere: rigid, held to the plate normal (the "
                         "paper's, the default), or deformable aluminium 2024-T351")

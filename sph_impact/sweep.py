@@ -105,7 +105,8 @@ def table6_markdown(tests: Sequence[ImpactTest], results: dict[int, dict], sourc
     for t in tests:
         r = results[t.test]
         matched += matches_table6(t, r)
-        simulated = {"healed": "yes", "open": "no"}.get(verdict(r), verdict(r))
+        outcome = verdict(r)
+        simulated = {"healed": "yes", "open": "no"}.get(outcome, outcome)
         lines.append(
             f"| {t.test} | {t.velocity_km_s:g} | {t.thickness_mm:g} | "
             f"{'yes' if t.healed else 'no'} | {simulated} | "

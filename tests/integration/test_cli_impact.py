@@ -6,6 +6,7 @@ import json
 import pytest
 from PIL import Image
 
+from sph_impact.sweep import PROJECTILES
 from tests.cli_runner import run_cli
 
 
@@ -90,7 +91,15 @@ def test_explain_names_the_state_of_the_hole_from_the_run(tmp_path) -> None:
     assert f"the plate lost {result['plate_mass_lost_mg']:.2f} mg" in text
 
 
-@pytest.mark.parametrize("projectile", ["rigid", "deformable"])
+def test_the_projectile_choices_are_the_sweeps() -> None:
+    from ionoheal.cli import build_parser  # noqa: PLC0415
+
+    impact = build_parser()._subparsers._group_actions[0].choices["impact"]
+    option = next(a for a in impact._actions if "--projectile" in a.option_strings)
+    assert tuple(option.choices) == PROJECTILES
+
+
+@pytest.mark.parametrize("projectile", PROJECTILES)
 def test_the_projectile_option_reaches_the_case_of_a_test_and_of_a_sweep(
         tmp_path, monkeypatch, projectile) -> None:
     """--projectile builds the paper tests' sphere as asked, for --test and for --all (the
