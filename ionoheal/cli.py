@@ -159,6 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --all: LocalCluster workers (default: one per core; 0: no Dask)")
     p.add_argument("--scheduler", default=None,
                    help="with --all: address of an existing Dask scheduler")
+    p.add_argument("--ensemble", type=int, default=None, metavar="K",
+                   help="with --all: each test K times, the shot line moved against the "
+                        "particle lattice (DIR/testN_mK; table6.md counts the verdicts)")
     p.add_argument("--explain", default=None, metavar="DIR",
                    help="why the finished run in DIR has an open or a closed hole "
                         "(DIR/explain.md)")

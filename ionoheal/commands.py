@@ -275,6 +275,10 @@ def cmd_impact(args: argparse.Namespace) -> int:
     projectile = args.projectile or "rigid"
     if (args.workers is not None or args.scheduler is not None) and not args.all:
         raise InputError("impact: --workers and --scheduler go with --all")
+    if args.ensemble is not None and not args.all:
+        raise InputError("impact: --ensemble K goes with --all")
+    if args.ensemble is not None and args.ensemble < 1:
+        raise InputError(f"--ensemble: expected an integer >= 1, got {args.ensemble}")
     from sph_impact.sweep import plate_material  # noqa: PLC0415
 
     model = plate_material(args.model or "jc")
@@ -311,7 +315,7 @@ def _impact_sweep(args: argparse.Namespace, model: str, projectile: str) -> int:
     """Every test of the table on Dask through the forward runner (each run resumable from
     its checkpoint, each finished one cached), then DIR/table6.md and the figure."""
     from calibration.forward import ForwardError, ForwardRunner  # noqa: PLC0415
-    from ionoheal.runs import impact_sweep  # noqa: PLC0415
+    from ionoheal.runs import impact_ensemble  # noqa: PLC0415
     from sph_impact import sweep  # noqa: PLC0415
     from sph_impact.case import resolve_material  # noqa: PLC0415
     from sph_impact.paper_tests import PAPER_IMPACT_TESTS, read_impact_tests  # noqa: PLC0415
@@ -326,15 +330,16 @@ def _impact_sweep(args: argparse.Namespace, model: str, projectile: str) -> int:
     try:
         with ForwardRunner(out / "cache", scheduler=args.scheduler, n_workers=args.workers,
                            progress=not args.quiet, log_path=out / "sweep.log") as runner:
-            results = impact_sweep(runner, out, tests, spacing, model, args.end_us,
-                                   args.tests_file, projectile)
+            runs = impact_ensemble(runner, out, tests, spacing, model, args.end_us,
+                                   args.tests_file, projectile, args.ensemble or 1)
     except ForwardError as exc:  # a fault in a run: the others are kept, a rerun resumes
         print(f"ionoheal: error: {exc}", file=sys.stderr)
         return 1
     tests_name = args.tests_file or "the paper (sph_impact/data/impact_tests.csv)"
     source = (f"SPH, {model}, {projectile} projectile, spacing {spacing:g} mm, tests of "
               f"{tests_name}")
-    files = sweep.write_sweep(out, tests, results, source)
+    results = {test: members[0] for test, members in runs.items()}
+    files = sweep.write_sweep(out, tests, results, source, runs)
     print((out / "table6.md").read_text())
     print("wrote " + ", ".join(str(f) for f in files))
     return 0

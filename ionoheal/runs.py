@@ -16,13 +16,30 @@ def impact_sweep(runner: ForwardRunner, out: Path, tests: Sequence[ImpactTest],
                  tests_file: str | None, projectile: str = "rigid") -> dict[int, dict]:
     """Every test of ``tests`` into out/testN; test number -> result.json. Raises
     ForwardError (the finished runs kept) when a run fails."""
-    # the projectile only when it is not the default: the rigid sweeps' cache keys stay
+    return {test: runs[0] for test, runs in impact_ensemble(
+        runner, out, tests, spacing_mm, model, end_us, tests_file, projectile, 1).items()}
+
+
+def impact_ensemble(runner: ForwardRunner, out: Path, tests: Sequence[ImpactTest],
+                    spacing_mm: float, model: str, end_us: float | None,
+                    tests_file: str | None, projectile: str = "rigid", members: int = 1
+                    ) -> dict[int, list[dict]]:
+    """:func:`impact_sweep` with each test run ``members`` times, member k > 0 with the
+    shot line moved against the lattice into out/testN_mK (sph_impact.sweep); test number
+    -> the members' result.json, the centred run first."""
+    # the projectile and the member only when not the default: the centred rigid runs'
+    # cache keys stay
     extra = {} if projectile == "rigid" else {"projectile": projectile}
+    keys = [(t.test, k) for t in tests for k in range(members)]
     tasks = [ForwardTask("sph_impact.sweep:run_test", {
-        "test": t.test, "out_dir": str(out), "spacing_mm": spacing_mm, "model": model,
+        "test": test, "out_dir": str(out), "spacing_mm": spacing_mm, "model": model,
         "end_us": end_us, "tests_file": None if tests_file is None else
-        str(Path(tests_file).resolve()), **extra}) for t in tests]
-    return {t.test: r for t, r in zip(tests, runner.map(tasks), strict=True)}
+        str(Path(tests_file).resolve()), **extra, **({"member": k} if k else {})})
+        for test, k in keys]
+    out_runs: dict[int, list[dict]] = {t.test: [] for t in tests}
+    for (test, _), r in zip(keys, runner.map(tasks), strict=True):
+        out_runs[test].append(r)
+    return out_runs
 
 
 def taylor_sph(runner: ForwardRunner, out: Path, velocities_m_s: Sequence[float],

@@ -205,6 +205,7 @@ def result(case: ImpactCase, state: State, initial: State, meta: dict,
         shut = plate_closure(state, case, axis_xy)
         out.update({
             "plate_thickness_mm": plate.size_m[2] * 1e3,
+            "shot_line_xy_mm": [axis_xy[0] * 1e3, axis_xy[1] * 1e3],
             "projectile_diameter_mm": case.bodies[projectile_index(case)].diameter_m * 1e3,
             "v_in_km_s": v_in * 1e-3, "v_out_km_s": v_out * 1e-3,
             # through = the whole projectile beyond the exit face and still moving on; whether

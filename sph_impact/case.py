@@ -29,6 +29,7 @@ a TOML path relative to the case file, all in the schema of material/presets/tab
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -335,16 +336,23 @@ def paper_test_case(velocity_km_s: float, thickness_mm: float, projectile_diamet
                     spacing_mm: float | None = None, end_us: float | None = None,
                     plate_mm: float = PLATE_MM, material: str = "table7",
                     projectile_material: str = "al2024_t351", rigid_projectile: bool = True,
-                    friction: float = CONTACT_FRICTION, name: str | None = None) -> ImpactCase:
+                    friction: float = CONTACT_FRICTION, name: str | None = None,
+                    offset_mm: tuple[float, float] = (0.0, 0.0)) -> ImpactCase:
     """The paper's model of an impact test (§2.5): a plate with encastre edges at 23 °C hit
     at normal incidence by an aluminium sphere, rigid and constrained to the plate normal
-    (or deformable). The plate lies in z in [-t, 0]; the shot travels along -z."""
+    (or deformable). The plate lies in z in [-t, 0]; the shot travels along -z, through
+    (x, y) = offset_mm from the plate's centre (the shot line against the particle lattice:
+    sph_impact.sweep.impact_offset_mm)."""
     src = f"paper test v={velocity_km_s} km/s t={thickness_mm} mm"
     t = _positive(thickness_mm, src, "thickness_mm")
     d = _positive(projectile_diameter_mm, src, "projectile_diameter_mm")
     v = _positive(velocity_km_s, src, "velocity_km_s")
     dx = spacing_mm if spacing_mm is not None else default_impact_spacing_mm(t, d)
     dx = _positive(dx, src, "spacing_mm")
+    ox, oy = (float(o) for o in offset_mm)
+    if not (math.isfinite(ox) and math.isfinite(oy)) or max(abs(ox), abs(oy)) > dx:
+        raise ValueError(f"{src}: offset_mm: expected within one spacing ({dx:g} mm) of the "
+                         f"plate's centre, got ({ox:g}, {oy:g})")
     end = end_us if end_us is not None else HEALING_END_US
     plate = Body("plate", "box", resolve_material(material, None, src, "material"),
                  center_m=(0.0, 0.0, -0.5 * t * MM), temperature_K=296.0,
@@ -352,7 +360,8 @@ def paper_test_case(velocity_km_s: float, thickness_mm: float, projectile_diamet
     gap = 0.05 * dx  # the sphere starts just clear of the first layer's contact radius
     proj = Body("projectile", "rigid_sphere" if rigid_projectile else "sphere",
                 resolve_material(projectile_material, None, src, "projectile_material"),
-                center_m=(0.0, 0.0, (0.5 * d + (gap if rigid_projectile else 0.5 * dx)) * MM),
+                center_m=(ox * MM, oy * MM,
+                          (0.5 * d + (gap if rigid_projectile else 0.5 * dx)) * MM),
                 velocity_m_s=(0.0, 0.0, -1e3 * v), temperature_K=296.0, diameter_m=d * MM)
     return ImpactCase(name=name or f"impact_v{v:g}_t{t:g}", spacing_m=dx * MM,
                       end_time_s=_positive(end, src, "end_us") * US, bodies=(plate, proj),

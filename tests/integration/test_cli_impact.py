@@ -6,7 +6,7 @@ import json
 import pytest
 from PIL import Image
 
-from sph_impact.sweep import PROJECTILES
+from sph_impact.sweep import PROJECTILES, impact_offset_mm
 from tests.cli_runner import run_cli
 
 
@@ -16,6 +16,9 @@ from tests.cli_runner import run_cli
     (["impact", "--all", "--test", "1", "--out", "o"], "expected exactly one of --test N"),
     (["impact", "--test", "1", "--workers", "2", "--out", "o"],
      "--workers and --scheduler go with --all"),
+    (["impact", "--test", "1", "--ensemble", "3", "--out", "o"], "--ensemble K goes with --all"),
+    (["impact", "--all", "--ensemble", "0", "--out", "o"],
+     "--ensemble: expected an integer >= 1, got 0"),
     (["impact", "--all", "--model", "nope", "--out", "o"], "--model: model: expected a material"),
     (["impact", "--all", "--spacing-mm", "0", "--out", "o"], "--spacing-mm: expected > 0"),
     (["impact", "--test", "1"], "--out DIR: expected the folder"),
@@ -70,6 +73,39 @@ def test_sweep_writes_table6_and_a_rerun_recomputes_nothing(tmp_path) -> None:
     run_cli(*args)  # again: both runs read from the cache
     log = [json.loads(line) for line in (out / "sweep.log").read_text().splitlines()]
     assert [entry["cached"] for entry in log] == [False, False, True, True]
+
+
+def test_an_ensemble_runs_each_test_with_its_shot_lines_and_counts_the_verdicts(tmp_path
+                                                                                ) -> None:
+    # test 1 at 0.8 mm to 4 us, twice: centred (the sweep's own run) and member 1
+    table = tmp_path / "tests.csv"
+    table.write_text(SWEEP_TABLE.splitlines()[0] + "\n" + SWEEP_TABLE.splitlines()[1] + "\n")
+    args = ("impact", "--all", "--tests-file", table, "--spacing-mm", "0.8", "--end-us", "4",
+            "--ensemble", "2", "--workers", "0", "--quiet", "--out", tmp_path / "sweep")
+    run_cli(*args)
+    out = tmp_path / "sweep"
+    centred = json.loads((out / "test1" / "result.json").read_text())
+    member = json.loads((out / "test1_m1" / "result.json").read_text())
+    assert centred["shot_line_xy_mm"] == [0.0, 0.0]
+    offset = impact_offset_mm(1, 1, 0.8)
+    assert member["shot_line_xy_mm"] == pytest.approx(list(offset), abs=1e-12)
+    assert 0.0 < min(offset) and max(offset) <= 0.4  # within half a spacing
+    assert member["steps"] > 0 and member["v_out_km_s"] != centred["v_out_km_s"]
+    doc = json.loads((out / "sweep.json").read_text())
+    assert doc["results"]["1"] == centred
+    verdicts = doc["ensemble"]["1"]["verdicts"]
+    assert len(verdicts) == 2 and doc["ensemble"]["1"]["members"] == [member]
+    md = (out / "table6.md").read_text()
+    assert "ensemble of 2: healed / open / not perforated" in md
+    row = next(line for line in md.splitlines() if line.startswith("| 1 |"))
+    counts = [verdicts.count(v) for v in ("healed", "open", "not perforated")]
+    assert row.endswith(" " + " / ".join(map(str, counts)) + " → "
+                        + doc["ensemble"]["1"]["verdict"] + " |")
+    assert "By the ensembles' verdicts" in md
+    run_cli(*args)  # again: both members from the cache
+    log = [json.loads(line) for line in (out / "sweep.log").read_text().splitlines()]
+    assert [entry["cached"] for entry in log] == [False, False, True, True]
+    assert [entry["kwargs"].get("member", 0) for entry in log] == [0, 1, 0, 1]
 
 
 def test_explain_names_the_state_of_the_hole_from_the_run(tmp_path) -> None:

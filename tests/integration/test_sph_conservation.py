@@ -238,6 +238,26 @@ def test_table7_is_loadable_with_vaporization() -> None:
     assert dataclasses.replace(vap, thermal=t7.thermal, name=t7.name) == t7
 
 
+def test_the_extended_model_is_loadable_with_vaporization() -> None:
+    """table7_network_vaporization is table7_network with table7_vaporization's thermal
+    values, nothing else."""
+    both = resolve_material("table7_network_vaporization", None, "test", "material")
+    net = params.load("table7_network")
+    vap = resolve_material("table7_vaporization", None, "test", "material")
+    assert both.thermal == vap.thermal and both.thermal.vaporizes
+    assert dataclasses.replace(both, thermal=net.thermal, name=net.name) == net
+
+
+def test_the_extended_model_is_loadable_with_pe_hugoniot() -> None:
+    """table7_network_pe_hugoniot is table7_network with table7_pe_hugoniot's EOS, nothing
+    else."""
+    both = resolve_material("table7_network_pe_hugoniot", None, "test", "material")
+    net = params.load("table7_network")
+    pe = resolve_material("table7_pe_hugoniot", None, "test", "material")
+    assert both.eos == pe.eos and both.c0_m_per_s == 2901.0 and both.network == net.network
+    assert dataclasses.replace(both, eos=net.eos, name=net.name) == net
+
+
 def test_a_vaporizing_plate_loses_its_gas_and_keeps_the_energy_balance(tmp_path) -> None:
     """Test 4 (3.9 km/s) at 0.5 mm to 1.2 us: the shocked plate under the sphere passes
     720 K within the first microsecond. With table7_vaporization that gas is taken out at the

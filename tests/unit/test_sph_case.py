@@ -81,6 +81,16 @@ def test_paper_test_case_is_the_papers_model() -> None:
     assert case.with_overrides(spacing_mm=0.4, end_us=3).spacing_m == pytest.approx(0.4e-3)
 
 
+
+def test_the_paper_tests_shot_line_moves_with_its_offset() -> None:
+    centred = paper_test_case(1.93, 2.0, 1.5, spacing_mm=0.4)
+    moved = paper_test_case(1.93, 2.0, 1.5, spacing_mm=0.4, offset_mm=(0.13, 0.05))
+    sphere, sphere0 = moved.bodies[1], centred.bodies[1]
+    assert sphere.center_m[:2] == pytest.approx((0.13e-3, 0.05e-3), abs=1e-15)
+    assert sphere.center_m[2] == sphere0.center_m[2] and moved.bodies[0] == centred.bodies[0]
+    with pytest.raises(ValueError, match=r"offset_mm: expected within one spacing \(0.4 mm\)"):
+        paper_test_case(1.93, 2.0, 1.5, spacing_mm=0.4, offset_mm=(0.5, 0.0))
+
 def test_bench_and_taylor_cases_load() -> None:
     case = load_case(ROOT / "bench" / "cases" / "pysph_impact3d.toml")
     names = [b.material.name for b in case.bodies]
