@@ -4,10 +4,11 @@
     python bench/noise.py [--json] [--seeds 3]
 
 For each noise kind and point count, the `diagnose` conditions (15 curves, pure Table 7) are
-made with noise and without; each curve's noise model is estimated from the noisy curve and
-its true residual (noisy minus clean) standardized and whitened. Printed: the mean square of
-the whitened residuals, and the variance of their sums over blocks of an eighth of a curve
-per point (what the structure tests assume to be 1; below 1 is conservative).
+made with noise and without; the noise models are estimated from the noisy curves (one
+correlation for the dataset, as the diagnosis does) and each curve's true residual (noisy
+minus clean) standardized and whitened. Printed: the mean square of the whitened residuals,
+and the variance of their sums over blocks of an eighth of a curve per point (what the
+structure tests assume to be 1; below 1 is conservative).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import json
 import numpy as np
 
 from calibration.data.conditions import CONDITION_SETS
-from calibration.noise import estimate
+from calibration.noise import estimate_shared
 from calibration.synth import synthesize
 from material import params
 
@@ -42,8 +43,8 @@ def whitened(kind: dict, points: int, seed: int) -> tuple[list[float], list[floa
     noisy = synthesize(table7, CONDITION_SETS["diagnose"], noise=0.01, seed=seed,
                        n_points=points, **kind)
     squares, blocks = [], []
-    for c, t in zip(noisy, clean, strict=True):
-        model = estimate(c.stress_MPa, c.strain)
+    models = estimate_shared([(c.stress_MPa, c.strain) for c in noisy])
+    for c, t, model in zip(noisy, clean, models, strict=True):
         w = model.whiten((c.stress_MPa - t.stress_MPa) / model.sigma_MPa(c.stress_MPa))
         squares.append(float(np.mean(w**2)))
         size = max(5, w.size // 8)

@@ -1,7 +1,8 @@
-"""The noise of a tensile curve, estimated from the data alone.
+"""The noise of tensile curves, estimated from the data alone.
 
-Model (per curve): a constant floor (load-cell and extensometer resolution) plus a part
-proportional to the stress, correlated from point to point (filtered or resampled data):
+Model: per curve a constant floor (load-cell and extensometer resolution) plus a part
+proportional to the stress, correlated from point to point (filtered or resampled data) in
+the same way in every curve of a dataset:
 
     e_i = sigma_i u_i,   sigma_i^2 = floor^2 + (relative * stress_i)^2,
 
@@ -29,10 +30,31 @@ raise the level. A window replaces it when, on the lags spanning up to SHAPE_LAG
 enough to see the plateau past a window of ten points at 200 points per unit strain), the
 best window fits with at most WINDOW_PREFERENCE of the misfit of that AR(1), and only from
 MIN_LAGS_FOR_WINDOW lags on: at fewer lags, or by a smaller margin, sampling scatter picks a
-window on AR(1) data as often as not (bench/noise.py). A window longer than twice the
+window on one curve of AR(1) noise as often as not (bench/noise.py). Over n curves the
+margin is 1 - (1 - WINDOW_PREFERENCE) / sqrt(n), as the summed misfit's scatter falls: on
+the 15 curves of the `diagnose` conditions (201 and 2000 points, 0.05 MPa floor, 6 seeds
+each) the best window's misfit over AR(1)'s is 0.99-11 on AR(1) noise (rho 0-0.9) and
+0.1-0.84 on windows (lag-1 0.5-0.9), against a margin of 0.81. A window longer than twice the
 longest lag less one is not tried: every lag would fall inside it, where every window (and
 AR(1) near 1) gives the same shape of variance against lag at a different level, so the
 data cannot tell them apart.
+
+One correlation per dataset: the curves of a dataset come from one machine, one load cell
+and one filter or resampling, so the correlation (its shape and value) is fitted once for
+all of them (:func:`estimate_shared`), each curve's misfit weighted by its number of points,
+while floor and relative part stay per curve. One curve's lag variances do not pin the
+correlation against its level: on 201-point curves with AR(1) 0.6 the estimates of single
+curves spread over 0.43-0.82 (5-95 %), some at the bound 0.98 with four times the noise,
+and 15 curves together give 0.57-0.69 (tests/unit/test_noise.py). A dataset that mixes
+acquisition chains is whitened by their common estimate. Only curves with at least
+MIN_LAGS_FOR_WINDOW lags (about 200 points per unit strain) share it; each shorter curve
+keeps its own. On three lags the shape cannot be chosen and the lag variances carry the
+curve's own curvature (three lags span 0.05 of strain at 63 points, the elastic rise a few
+points), a bias that pooling adds up rather than averages out. On 15 curves of 63 points
+with a two-point window (lag-1 0.5; the null test of tests/acceptance/test_diagnose.py,
+dataset 11) one AR(1) for all of them lands at its bound, and a blind diagnosis of these
+pure Johnson-Cook data with it claims an `unexplained` effect along strain rate; each curve
+alone, 6 of the 15 stay below the bound and nothing is claimed.
 
 Whitening: z_i = e_i / sigma_i has unit variance, and
 
@@ -50,6 +72,7 @@ point, what a likelihood ratio, an information criterion or a cell test assumes
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,7 +139,7 @@ class NoiseModel:
     @property
     def lag1(self) -> float:
         """Correlation of neighbouring points' noise."""
-        return self.rho if self.process == "ar1" else _window_correlation(self.window, 1)
+        return self.rho if self.process == "ar1" else float(_window_correlation(self.window, 1))
 
     @property
     def correlated(self) -> bool:
@@ -184,19 +207,20 @@ def _lag_factor(rho: float, h: int) -> float:
     return (6.0 - 8.0 * rho**h + 2.0 * rho ** (2 * h)) / 6.0
 
 
-def _window_correlation(window: float, k: int) -> float:
-    return max(0.0, 1.0 - k / window)
+def _window_correlation(window, k):
+    """Correlation at lag k of a moving average over ``window`` points (arrays broadcast)."""
+    return np.maximum(0.0, 1.0 - np.divide(k, window))
 
 
-def _window_factor(window: float, h: int) -> float:
-    """The same for moving-average noise over ``window`` points."""
+def _window_factor(window, h):
+    """The same for moving-average noise over ``window`` points (arrays broadcast)."""
     return (6.0 - 8.0 * _window_correlation(window, h)
             + 2.0 * _window_correlation(window, 2 * h)) / 6.0
 
 
 def _window_rho(window: float) -> float:
     """The AR(1) coefficient of the same long-run variance as a moving average."""
-    tau = 1.0 + 2.0 * sum(_window_correlation(window, k) for k in range(1, math.ceil(window)))
+    tau = 1.0 + 2.0 * float(np.sum(_window_correlation(window, np.arange(1, math.ceil(window)))))
     return (tau - 1.0) / (tau + 1.0)
 
 
@@ -206,21 +230,43 @@ def _level_fit(log_ratio: np.ndarray, factors: np.ndarray) -> tuple[float, float
     return float(np.sum((r - r.mean()) ** 2)), float(np.exp(r.mean()))
 
 
-def of_curve(curve: TensileCurve) -> NoiseModel:
-    """:func:`estimate` on a curve of a dataset; a curve too short names its file."""
-    try:
-        return estimate(curve.stress_MPa, curve.strain)
-    except InputError as err:
-        raise InputError(f"curve {curve.curve_id}: {err.detail}", file=curve.file) from None
+@dataclass(frozen=True)
+class _LagRatios:
+    """One curve's part of the estimate: the shape of its noise as if independent, and the
+    logarithm of each lag's variance over that shape's white prediction."""
+
+    floor2: float
+    rel2: float
+    peak: float
+    kept: int
+    lags: list[int]
+    log_ratio: np.ndarray
+    short: int  # the first `short` lags are AR(1)'s
+    weight: float  # its lag-1 differences: a curve's say in the shared correlation
+
+    def misfit(self, factor, upto: int | None = None) -> tuple[float, float]:
+        """Misfit and level of a correlation shape, factor(h) at each lag (up to ``upto``)."""
+        n = len(self.lags) if upto is None else upto
+        return _level_fit(self.log_ratio[:n], np.array([factor(h) for h in self.lags[:n]]))
+
+    def window_misfits(self, windows: np.ndarray) -> np.ndarray:
+        """The misfit of each window on all the lags (:func:`_level_fit`, vectorized)."""
+        r = self.log_ratio - np.log(_window_factor(windows[:, None], np.array(self.lags)))
+        return np.sum((r - r.mean(axis=1, keepdims=True)) ** 2, axis=1)
+
+    def model(self, level: float, rho: float, process: str, window: float) -> NoiseModel:
+        floor = math.sqrt(level * self.floor2)
+        if floor <= 1e-6 * self.peak:  # at its lower bound: no floor in the data
+            floor = 0.0
+        return NoiseModel(floor, max(math.sqrt(level * self.rel2), MIN_RELATIVE), rho,
+                          self.peak, self.kept, process, window)
 
 
-def estimate(stress_MPa: np.ndarray, strain: np.ndarray) -> NoiseModel:
-    """The noise model of one curve from its stresses and strains (module docstring)."""
+def _lag_ratios(stress_MPa: np.ndarray, strain: np.ndarray) -> _LagRatios:
     y = np.asarray(stress_MPa, float)
     strain = np.asarray(strain, float)
     peak = float(np.abs(y).max()) if y.size else 0.0
     lags = _lags(strain, y.size, SHAPE_LAG_STRAIN)
-    short = len(_lags(strain, y.size))  # the first `short` lags are AR(1)'s
     if len(lags) < 2 or peak == 0.0:
         raise InputError(f"noise: a curve needs at least {2 * 2 + MIN_DIFFERENCES} points "
                          f"and a non-zero stress to estimate its noise, got {y.size}")
@@ -241,30 +287,83 @@ def estimate(stress_MPa: np.ndarray, strain: np.ndarray) -> NoiseModel:
         u = u - np.median(u)
         spread = _robust_sd(u)
         ratio.append(float(np.mean(u[np.abs(u) <= TRIM_SD * spread] ** 2)))
-    log_ratio = np.log(np.maximum(ratio, 1e-300))
-    lag_list = [h for h, _, _ in parts]
+    return _LagRatios(floor2, rel2, peak, kept, [h for h, _, _ in parts],
+                      np.log(np.maximum(ratio, 1e-300)), len(_lags(strain, y.size)),
+                      float(y.size - 2))
+
+
+def estimate_shared(curves: Sequence[tuple[np.ndarray, np.ndarray]]) -> list[NoiseModel]:
+    """The noise models of curves (stress [MPa], strain) that share one correlation: a floor
+    and a relative part per curve, one correlation shape for all (module docstring,
+    "One correlation per dataset")."""
+    return _shared([_lag_ratios(stress, strain) for stress, strain in curves])
+
+
+def _shared(parts: list[_LagRatios]) -> list[NoiseModel]:
+    """One correlation for the curves with MIN_LAGS_FOR_WINDOW lags or more, each of the
+    others alone (module docstring, "One correlation per dataset")."""
+    long = [p for p in parts if len(p.lags) >= MIN_LAGS_FOR_WINDOW]
+    shared = iter(_one_correlation(long) if long else ())
+    return [next(shared) if len(p.lags) >= MIN_LAGS_FOR_WINDOW else _one_correlation([p])[0]
+            for p in parts]
+
+
+def _one_correlation(parts: list[_LagRatios]) -> list[NoiseModel]:
+    total = sum(p.weight for p in parts)
 
     def ar1_misfit(rho: float) -> float:
-        return _level_fit(log_ratio[:short],
-                          np.array([_lag_factor(rho, h) for h in lag_list[:short]]))[0]
+        return sum(p.weight * p.misfit(lambda h: _lag_factor(rho, h), p.short)[0]
+                   for p in parts) / total
 
     rho = float(minimize_scalar(ar1_misfit, bounds=RHO_BOUNDS, method="bounded").x)
-    _, level = _level_fit(log_ratio[:short],
-                          np.array([_lag_factor(rho, h) for h in lag_list[:short]]))
-    process, window = "ar1", 0.0
-    if len(lag_list) >= MIN_LAGS_FOR_WINDOW:
-        # that AR(1) against every window on all the lags; windows on a grid: the misfit is
-        # only piecewise smooth in the window (a kink where a lag or twice a lag crosses it)
-        ar1_all = _level_fit(log_ratio, np.array([_lag_factor(rho, h) for h in lag_list]))[0]
-        cost, window_level, best_window = min(
-            (*_level_fit(log_ratio, np.array([_window_factor(w, h) for h in lag_list])),
-             float(w))
-            for w in np.arange(1.0 + WINDOW_STEP, 2 * max(lag_list) - 1 + 1e-9, WINDOW_STEP))
-        if cost < WINDOW_PREFERENCE * ar1_all:
-            process, window, level = "ma", best_window, window_level
-            rho = _window_rho(window)
-    floor = math.sqrt(level * floor2)
-    if floor <= 1e-6 * peak:  # at its lower bound: no floor in the data
-        floor = 0.0
-    return NoiseModel(floor, max(math.sqrt(level * rel2), MIN_RELATIVE), rho, peak, kept,
-                      process, window)
+    out = [p.model(p.misfit(lambda h: _lag_factor(rho, h), p.short)[1], rho, "ar1", 0.0)
+           for p in parts]
+    # that AR(1) against every window, on all the lags of the curves that have enough of
+    # them; windows on a grid: the misfit is only piecewise smooth in the window (a kink
+    # where a lag or twice a lag crosses it)
+    judged = [p for p in parts if len(p.lags) >= MIN_LAGS_FOR_WINDOW]
+    if not judged:
+        return out
+    weight = sum(p.weight for p in judged)
+
+    def misfit(factor) -> float:
+        return sum(p.weight * p.misfit(factor)[0] for p in judged) / weight
+
+    ar1_all = misfit(lambda h: _lag_factor(rho, h))
+    longest = min(max(p.lags) for p in judged)
+    windows = np.arange(1.0 + WINDOW_STEP, 2 * longest - 1 + 1e-9, WINDOW_STEP)
+    costs = sum(p.weight * p.window_misfits(windows) for p in judged) / weight
+    best = int(np.argmin(costs))  # the shortest of equal fits
+    window = float(windows[best])
+    # the misfits' sampling scatter, relative to their sum, falls as one over the square root
+    # of the curves judged: one curve needs the window to fit four times better, 15 curves
+    # 1.24 times (module docstring, "Which shape")
+    preference = 1.0 - (1.0 - WINDOW_PREFERENCE) / math.sqrt(len(judged))
+    if costs[best] >= preference * ar1_all:
+        return out
+    rho = _window_rho(window)
+    return [p.model(p.misfit(lambda h: _window_factor(window, h))[1], rho, "ma", window)
+            for p in parts]
+
+
+def estimate(stress_MPa: np.ndarray, strain: np.ndarray) -> NoiseModel:
+    """The noise model of one curve from its stresses and strains (module docstring)."""
+    return estimate_shared([(stress_MPa, strain)])[0]
+
+
+def of_curves(curves: Sequence[TensileCurve]) -> list[NoiseModel]:
+    """:func:`estimate_shared` on the curves of a dataset; a curve too short names its
+    file."""
+    parts = []
+    for curve in curves:
+        try:
+            parts.append(_lag_ratios(curve.stress_MPa, curve.strain))
+        except InputError as err:
+            raise InputError(f"curve {curve.curve_id}: {err.detail}",
+                             file=curve.file) from None
+    return _shared(parts)
+
+
+def of_curve(curve: TensileCurve) -> NoiseModel:
+    """:func:`of_curves` on one curve."""
+    return of_curves([curve])[0]

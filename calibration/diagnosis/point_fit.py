@@ -26,7 +26,7 @@ from scipy.optimize import least_squares
 from calibration.data.tensile import TensileCurve
 from calibration.diagnosis.candidates import CANDIDATES, SELF_HEATING, coefficient
 from calibration.fitting import JC_BOUNDS, JC_FREE, jc_bounds
-from calibration.noise import NoiseModel, of_curve
+from calibration.noise import NoiseModel, of_curves
 from material.params import Material, jc_values, with_jc_values
 from material.point import MAX_STEP, CurvePath
 from material.units import MPA
@@ -157,7 +157,7 @@ class PointModel:
         self.curves = tuple(curves)
         self.paths = list(paths) if paths is not None else [PointPath.of(c)
                                                              for c in self.curves]
-        self.noise: list[NoiseModel] = [of_curve(c) for c in self.curves]
+        self.noise: list[NoiseModel] = of_curves(self.curves)
         self.sigma = [n.sigma_MPa(c.stress_MPa) for n, c in zip(self.noise, self.curves,
                                                                  strict=True)]
         self.threads = threads or os.cpu_count() or 1

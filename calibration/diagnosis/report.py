@@ -62,7 +62,8 @@ def _finding_section(d: Diagnosis, k: int, f: Finding, figure: str) -> str:
 
 
 def noise_summary(d: Diagnosis) -> dict:
-    """The noise model of every curve, and whether correlated noise was found."""
+    """The noise model of every curve, and whether correlated noise was found (one
+    correlation for the dataset, so the median is every curve's value)."""
     models = d.noise
     lag1 = [n.lag1 for n in models]
     return {"model": "sigma^2 = floor^2 + (relative * stress)^2, correlated as AR(1) or a "
@@ -91,8 +92,9 @@ def _noise_lines(d: Diagnosis) -> list[str]:
         verdict = (f"No correlated noise found (median lag-1 correlation "
                    f"{summary['lag1_median']:.2f}, below {CORRELATION_REPORTED:g}).")
     return ["## Noise", "",
-            "Estimated from the data alone, per curve (second differences at several lags; "
-            f"docs/diagnose.md, \"Noise\"): {rms:.4f} MPa rms over all points. {verdict}",
+            "Estimated from the data alone (second differences at several lags; "
+            "docs/diagnose.md, \"Noise\"): floor and relative part per curve, one "
+            f"correlation for the dataset; {rms:.4f} MPa rms over all points. {verdict}",
             "", *rows, ""]
 
 

@@ -87,22 +87,10 @@ HIDDEN = {
 }
 
 
-# Cases whose target is not met, with the measured figure (docs/diagnose.md, "What it
-# finds"); strict, so a case that starts to pass fails until it is taken off this list.
-NOT_MET = {
-    ("yield_peak", "correlated"): "named first, gain 1.495 < 1.5: the held-out 35 °C curve "
-                                  "sits on theta_trans (308 K), where m < 1 makes its "
-                                  "prediction swing with the fold fit's theta_trans",
-}
-
-
 @pytest.mark.parametrize("kind", NOISE_KINDS)
 @pytest.mark.parametrize("effect", sorted(HIDDEN))
-def test_a_hidden_effect_is_named_first_with_gain(table7, effect, kind, record_property,
-                                                  request) -> None:
-    if (effect, kind) in NOT_MET:
-        request.applymarker(pytest.mark.xfail(strict=True, raises=AssertionError,
-                                              reason=NOT_MET[effect, kind]))
+def test_a_hidden_effect_is_named_first_with_gain(table7, effect, kind,
+                                                  record_property) -> None:
     rng = _draw(effect)
     coefs = HIDDEN[effect](rng)
     noise = _noise(kind, effect)

@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 
 from calibration.data.tensile import TensileCurve
-from calibration.noise import NoiseModel, _window_rho, estimate, of_curve
+from calibration.noise import (
+    NoiseModel,
+    _window_rho,
+    estimate,
+    estimate_shared,
+    of_curve,
+    of_curves,
+)
 from calibration.synth import add_noise, ma_window, noise_draws
 from material.fileio import InputError
 
@@ -177,3 +184,55 @@ def test_a_short_curve_of_a_dataset_is_named_with_its_file() -> None:
                          stress_MPa=y, temperature_history_C=None, file="curves/short.csv")
     with pytest.raises(InputError, match=r"^curves/short.csv: curve T23C_short: noise"):
         of_curve(curve)
+
+
+@pytest.mark.parametrize(("rho", "process"), [(0.3, "ar1"), (0.6, "ar1"), (0.69, "ma")])
+def test_curves_of_one_dataset_share_one_correlation(rho, process) -> None:
+    """15 curves of 201 points (the tensile-like curve at 0.5-1.5 times its stress), a 0.03
+    MPa floor, 1 %, one correlation for all, 10 datasets. Measured: the shared lag-1
+    correlation 0.28-0.38 (AR(1) 0.3), 0.57-0.69 (AR(1) 0.6), and for a window of 3 points
+    (lag-1 0.69) the window in all 10, lag-1 0.66-0.68; each curve's own estimate spreads
+    over 0.16-0.51, 0.43-0.82 and 0.60-0.88 (5-95 %), some at the bound 0.98. The median
+    sigma within 10 % of the truth (1.07-1.10)."""
+    strain, y = _tensile(201)
+    scales = np.linspace(0.5, 1.5, 15)
+    rng = np.random.default_rng(11)
+    lag1, ratios = [], []
+    for _ in range(10):
+        models = estimate_shared([(add_noise(s * y, rng, 0.01, 0.03, rho, process), strain)
+                                  for s in scales])
+        assert len({(m.rho, m.process, m.window) for m in models}) == 1
+        assert {m.process for m in models} == {process}
+        lag1.append(models[0].lag1)
+        ratios += [np.median(m.sigma_MPa(s * y)
+                             / NoiseModel(0.03, 0.01, 0.0, 1.0).sigma_MPa(s * y))
+                   for m, s in zip(models, scales, strict=True)]
+    assert max(abs(np.array(lag1) - rho)) < 0.1
+    assert np.median(ratios) == pytest.approx(1.0, abs=0.1)
+
+
+def test_a_short_curve_among_others_is_named_with_its_file() -> None:
+    strain, y = _tensile(201)
+    short_strain, short_y = _rising(9)
+    curves = [TensileCurve(curve_id=name, temperature_C=23.0, strain_rate_per_s=0.01,
+                           crosshead_mm_per_min=None, measure="true", strain=e, stress_MPa=s,
+                           temperature_history_C=None, file=f"curves/{name}.csv")
+              for name, e, s in (("T23C_a", strain, y), ("T23C_b", short_strain, short_y))]
+    with pytest.raises(InputError, match=r"^curves/T23C_b.csv: curve T23C_b: noise"):
+        of_curves(curves)
+    assert of_curves(curves[:1]) == [of_curve(curves[0])]
+
+
+def test_curves_of_fewer_than_four_lags_keep_their_own_correlation() -> None:
+    """63 points per unit strain give three lags: those curves are estimated alone, the
+    201-point ones of the same dataset share one correlation."""
+    rng = np.random.default_rng(5)
+    short = [(add_noise(s * y, rng, 0.01, 0.03, 0.6, "ar1"), e)
+             for s, (e, y) in zip((0.8, 1.0, 1.2), [_tensile(63)] * 3, strict=True)]
+    long = [(add_noise(s * y, rng, 0.01, 0.03, 0.6, "ar1"), e)
+            for s, (e, y) in zip((0.8, 1.0, 1.2), [_tensile(201)] * 3, strict=True)]
+    models = estimate_shared(short + long)
+    assert models[:3] == [estimate(*c) for c in short]
+    assert len({m.rho for m in models[:3]}) == 3
+    assert len({m.rho for m in models[3:]}) == 1
+    assert models[3:] == estimate_shared(long)
