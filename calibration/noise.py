@@ -309,6 +309,7 @@ def _shared(parts: list[_LagRatios]) -> list[NoiseModel]:
 
 
 def _one_correlation(parts: list[_LagRatios]) -> list[NoiseModel]:
+    """The noise models of curves that share one correlation shape and value."""
     total = sum(p.weight for p in parts)
 
     def ar1_misfit(rho: float) -> float:

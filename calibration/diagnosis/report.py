@@ -62,8 +62,8 @@ def _finding_section(d: Diagnosis, k: int, f: Finding, figure: str) -> str:
 
 
 def noise_summary(d: Diagnosis) -> dict:
-    """The noise model of every curve, and whether correlated noise was found (one
-    correlation for the dataset, so the median is every curve's value)."""
+    """The noise model of every curve, and whether correlated noise was found (the median
+    lag-1 correlation: the curves' shared value where they share one)."""
     models = d.noise
     lag1 = [n.lag1 for n in models]
     return {"model": "sigma^2 = floor^2 + (relative * stress)^2, correlated as AR(1) or a "
