@@ -145,13 +145,27 @@ def report_markdown(d: Diagnosis, figure_names: list[str], comment: str) -> str:
     return "\n".join(lines)
 
 
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
+def _cached(fe: dict) -> str:
+    """How many of the fit's FE runs this run computed and how many came from the cache."""
+    computed, cached = fe["fe_runs"], fe["fe_runs_total"] - fe["fe_runs"]
+    if cached == 0:
+        return "all computed by this run"
+    if computed == 0:
+        return "all from the cache"
+    return f"{computed} computed by this run, {cached} from the cache"
+
+
 def _fe_section(d: Diagnosis) -> list[str]:
     fe = d.fe
     lines = ["## FE baseline", "",
              f"Engineering curves: Johnson–Cook was fitted with the FE dog-bone model "
              f"(mesh {fe['mesh']}, {fe['thermal']}) in the loop by defect correction, "
-             f"{fe['iterations']} FE iterations, {fe['fe_runs_total']} FE runs "
-             f"({fe['fe_runs']} computed by this run, the others from the cache; stop: "
+             f"{_count(fe['iterations'], 'FE iteration')}, "
+             f"{_count(fe['fe_runs_total'], 'FE run')} ({_cached(fe)}; stop: "
              f"{fe['stop']}, values of iteration {fe['best_iteration']}); FE RMSE at its values "
              f"{fe['fe_rmse_MPa']:.4f} MPa. Every model above is the homogeneous bar plus "
              "this fit's FE defect (necking, fillets, crosshead strain), held fixed.", ""]

@@ -9,8 +9,6 @@ stage 2 on the whole dataset.
 
 from __future__ import annotations
 
-import dataclasses
-
 import pytest
 
 from calibration.data.tensile import read_tensile_dataset
@@ -31,10 +29,12 @@ from material.params import jc_values, with_jc_values
 from tests.far_start import far_start
 
 REFERENCE = REFERENCE_DATA
-# Settled at moves of 0.5 % and 0.25 K (defaults 0.1 %, 0.05 K): six times inside the 3 % and
-# 2 K asserted, and three FE iterations fewer per step in CI.
+# The stage-2 steps settle at moves of 0.5 % and 0.25 K (defaults 0.1 %, 0.05 K): six times
+# inside the 3 % and 2 K asserted, and three FE iterations fewer per step in CI.
 CI_OPTIONS = FEFitOptions(mesh="coarse", rtol=5e-3, theta_tol_K=0.25)
-JOINT_OPTIONS = dataclasses.replace(CI_OPTIONS, max_iterations=JOINT_MAX_ITERATIONS)
+# The joint fit settles at the defaults: from its far start, moves of 0.5 % stop it 0.7 % short
+# of its fixed point in m (m -3.14 % at iteration 11, against -2.47 % settled at 0.1 %).
+JOINT_OPTIONS = FEFitOptions(mesh="coarse", max_iterations=JOINT_MAX_ITERATIONS)
 TABLE7 = params.load("table7")
 # the stage-1 set's E(T), nu, theta_melt and eps0, with Johnson–Cook values far from Table 7's
 START_STAGE2 = with_jc_values(params.load("table3"), far_start(TABLE7, 11))
@@ -59,8 +59,8 @@ def test_stage2_from_far_in_every_value_recovers_a_and_c_on_fe_data(tmp_path) ->
     start off Table 7 in every value (tests/far_start.py, draw 11: A -10.6 %, B -13 %,
     n +28.6 %, C -11.4 %, m +12.6 %, theta_trans +7.8 K).
 
-    Measured: A -0.91 % and C +1.74 %, recovered (asserted: 3 %). Not recovered: B +12.9 %,
-    n -22.7 %, m +84.6 %, theta_trans -15.8 K. The paper's sequence tunes B and n on one
+    Measured: A -0.93 % and C +1.93 %, recovered (asserted: 3 %). Not recovered: B +3.2 %,
+    n -29.2 %, m +94.0 %, theta_trans -17.8 K. The paper's sequence tunes B and n on one
     curve (23 °C, 500 mm/min), on which they are 98 % correlated: from a B 13 % low the fit
     slides along that valley to another pair that fits the curve, and the theta_trans-m step,
     tuned on top of the wrong hardening, compensates it and does not converge. From Table 3,
@@ -85,10 +85,11 @@ def test_joint_fit_from_far_in_every_value_recovers_table7_on_fe_data(tmp_path) 
     10 mm/min, every one cut at strain 0.8 (past it the 40 °C neck collapses thermally,
     stage2.THERMAL_STEP_MAX_STRAIN), from a start off Table 7 in every value (draw 12:
     A +13.6 %, B -17 %, n +14.6 %, C +23.4 %, m -12.3 %, theta_trans -7.6 K), with the joint
-    command's 16 iterations: measured A -0.58 %, B -1.09 %, n -1.36 %, C +0.10 %, m -1.88 %,
-    theta_trans +0.35 K, settled at iteration 12 (at 8, the default of a stage-2 step, B and n
-    were -3.9 % and -3.1 %), 52 FE runs, 248 s. Four curves, not five: each iteration's FE
-    runs then fill two rounds of the two workers, not three. No
+    command's 16 iterations (a stage-2 step has 8): measured A -0.72 %, B -2.13 %, n -2.21 %,
+    C +0.13 %, m -2.47 %, theta_trans +0.46 K, settled at iteration 13, 56 FE runs, 340 s. From
+    Table 3 the same fit lands at m -2.27 % (docs/validation.md): the 3 % margin on m is
+    thin on these data, so the fit settles at the default 0.1 % (JOINT_OPTIONS). Four curves,
+    not five: each iteration's FE runs then fill two rounds of the two workers, not three. No
     standard-error check here: the coarse mesh's bias against the default-mesh data is not in
     them (A, m and theta_trans came out 3.5-3.9 SE off); tests/integration/test_fe_fit.py
     checks the standard errors where model and data share the mesh."""

@@ -51,6 +51,10 @@ def test_hidden_rate_dependent_modulus_in_engineering_curves_is_found(table7,
     write_diagnosis(d, tmp_path)
     report = (tmp_path / "report.md").read_text()
     assert "## FE baseline" in report and "FE check (in sample)" in report
+    # the stand-in has no cache: every run is this run's, and the counts read as English
+    iterations, runs = d.fe["iterations"], d.fe["fe_runs_total"]
+    assert (f"{iterations} FE iteration{'s' * (iterations != 1)}, {runs} FE runs "
+            "(all computed by this run; stop:") in report
     summary = json.loads((tmp_path / "diagnosis.json").read_text())
     assert summary["method"]["measure"] == "engineering"
     assert summary["method"]["fe_baseline"]["fe_check"]["model"] == \
