@@ -1,7 +1,7 @@
 """The extended model's tensile fit beside Table 7's: Johnson–Cook refitted with the network
 in the loop, in-sample and held-out RMSE on the bundled data.
 
-    python bench/network_tensile.py [--json] [--data DIR] [--max-strain 1.0]
+    python bench/network_tensile.py [--json] [--data DIR] [--max-strain 0.8]
                                     [--mesh coarse] [--fe-iterations 1] [--workers 2]
                                     [--point-only]
 
@@ -36,6 +36,7 @@ from calibration.diagnosis.point_fit import ModelSpec  # noqa: E402
 from calibration.diagnosis.select import DEFAULT_FOLDS, Diagnoser  # noqa: E402
 from calibration.fe_fit import FEFitOptions  # noqa: E402
 from calibration.forward import ForwardRunner  # noqa: E402
+from calibration.stage2 import THERMAL_STEP_MAX_STRAIN  # noqa: E402
 from ionoheal.paper import REFERENCE_DATA  # noqa: E402
 from material import params  # noqa: E402
 from material.point import strain_path, uniaxial_curve  # noqa: E402
@@ -81,7 +82,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--data", type=Path, default=REFERENCE_DATA)
-    parser.add_argument("--max-strain", type=float, default=1.0)
+    # the calibration's cut: past it the 40 and 60 °C necks collapse (60 °C, 10 mm/min from
+    # 0.9), and a fit to whole curves fits where the collapse falls, not the material
+    parser.add_argument("--max-strain", type=float, default=THERMAL_STEP_MAX_STRAIN)
     parser.add_argument("--mesh", default="coarse", choices=("coarse", "default", "fine"))
     parser.add_argument("--fe-iterations", type=int, default=1)
     parser.add_argument("--workers", type=int, default=2)
