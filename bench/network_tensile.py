@@ -3,17 +3,19 @@ in the loop, in-sample and held-out RMSE on the bundled data.
 
     python bench/network_tensile.py [--json] [--data DIR] [--max-strain 0.8]
                                     [--mesh coarse] [--fe-iterations 1] [--workers 2]
+                                    [--sets table7,table7_network,table7_melt_network]
                                     [--point-only]
 
 For each base set (table7: Johnson–Cook alone; table7_network: Johnson–Cook plus the transient
-network of the preset, its values held) runs the diagnosis's baseline (calibration.diagnosis):
+network of the preset, its values held; table7_melt_network: the same network opened only
+across its melt window, 333-367 K) runs the diagnosis's baseline (calibration.diagnosis):
 Johnson–Cook (A, B, n, C, m, theta_trans) fitted with the FE model in the loop
 (--fe-iterations FE passes, each one FE run per curve), then jointly on the material point
 along each curve's FE defect path; its in-sample RMSE and its held-out RMSE (each condition
-predicted by a fit to the others, 5 folds). Prints both sets' values, RMSEs, FE RMSE and wall
+predicted by a fit to the others, 5 folds). Prints each set's values, RMSEs, FE RMSE and wall
 time; the network is part of every FE run, bar and point. First, per test condition of the
-data, what the network at the preset values adds to Table 7's material-point stress at true
-strains 0.5 and 1.0 (isothermal; --point-only: that alone, in seconds).
+data and network set, what the network at the preset values adds to Table 7's material-point
+stress at true strains 0.5 and 1.0 (isothermal; --point-only: that alone, in seconds).
 """
 
 from __future__ import annotations
@@ -41,13 +43,14 @@ from ionoheal.paper import REFERENCE_DATA  # noqa: E402
 from material import params  # noqa: E402
 from material.point import strain_path, uniaxial_curve  # noqa: E402
 
-SETS = ("table7", "table7_network")
+SETS = ("table7", "table7_network", "table7_melt_network")
 POINT_STRAINS = (0.5, 1.0)
 
 
-def point_added(dataset) -> list[dict]:
-    """Per test condition: the network's addition to Table 7's point stress [MPa, %]."""
-    plain, extended = params.load(SETS[0]), params.load(SETS[1])
+def point_added(dataset, network_sets: list[str]) -> list[dict]:
+    """Per test condition and network set: the network's addition to Table 7's point stress
+    [MPa, %]."""
+    plain = params.load("table7")
     rows, seen = [], set()
     for c in dataset.curves:
         key = (round(c.temperature_C, 1), round(c.strain_rate_per_s, 9))
@@ -55,15 +58,16 @@ def point_added(dataset) -> list[dict]:
             continue
         seen.add(key)
         path = strain_path(max(POINT_STRAINS), 1000)
-        a, b = (uniaxial_curve(m, c.temperature_K, c.strain_rate_per_s, path)
-                for m in (plain, extended))
-        for e in POINT_STRAINS:
-            s0 = float(np.interp(e, a.strain, a.stress_Pa)) / 1e6
-            s1 = float(np.interp(e, b.strain, b.stress_Pa)) / 1e6
-            rows.append({"temperature_C": c.temperature_C,
-                         "strain_rate_per_s": c.strain_rate_per_s, "strain": e,
-                         "table7_MPa": s0, "added_MPa": s1 - s0,
-                         "added_pct": 100.0 * (s1 - s0) / s0})
+        a = uniaxial_curve(plain, c.temperature_K, c.strain_rate_per_s, path)
+        for name in network_sets:
+            b = uniaxial_curve(params.load(name), c.temperature_K, c.strain_rate_per_s, path)
+            for e in POINT_STRAINS:
+                s0 = float(np.interp(e, a.strain, a.stress_Pa)) / 1e6
+                s1 = float(np.interp(e, b.strain, b.stress_Pa)) / 1e6
+                rows.append({"set": name, "temperature_C": c.temperature_C,
+                             "strain_rate_per_s": c.strain_rate_per_s, "strain": e,
+                             "table7_MPa": s0, "added_MPa": s1 - s0,
+                             "added_pct": 100.0 * (s1 - s0) / s0})
     return rows
 
 
@@ -88,11 +92,20 @@ def main() -> None:
     parser.add_argument("--mesh", default="coarse", choices=("coarse", "default", "fine"))
     parser.add_argument("--fe-iterations", type=int, default=1)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--sets", default=",".join(SETS),
+                        help="comma-separated base sets (presets or TOML files)")
     parser.add_argument("--point-only", action="store_true",
                         help="only the network's addition on the material point")
     args = parser.parse_args()
+    sets = [name.strip() for name in args.sets.split(",") if name.strip()]
+    for name in sets:  # a bad name fails here, in one line, before any FE run
+        try:
+            params.load(name)
+        except params.ParameterError as exc:
+            parser.error(f"--sets: {exc}")
     data = read_tensile_dataset(args.data)
-    report = {"data": str(args.data), "point": point_added(data)}
+    report = {"data": str(args.data),
+              "point": point_added(data, [n for n in sets if params.load(n).network.active])}
     if not args.point_only:
         dataset = workflows.cut_at_strain(data, args.max_strain)
         with tempfile.TemporaryDirectory() as tmp, ForwardRunner(
@@ -100,14 +113,15 @@ def main() -> None:
             report |= {"max_strain": args.max_strain, "mesh": args.mesh,
                        "fe_iterations": args.fe_iterations, "curves": len(dataset.curves),
                        "fits": [fit(dataset, base, runner, args.mesh, args.fe_iterations)
-                                for base in SETS]}
+                                for base in sets]}
     if args.json:
         print(json.dumps(report))
         return
     for r in report["point"]:
-        print(f"  point {r['temperature_C']:g} °C, {r['strain_rate_per_s']:.4g} 1/s, strain "
-              f"{r['strain']:g}: Table 7 {r['table7_MPa']:.3f} MPa, network adds "
-              f"{r['added_MPa']:.3f} MPa ({r['added_pct']:.1f} %)")
+        print(f"  point, {r['set']}: {r['temperature_C']:g} °C, "
+              f"{r['strain_rate_per_s']:.4g} 1/s, strain {r['strain']:g}: "
+              f"Table 7 {r['table7_MPa']:.3f} MPa, network adds {r['added_MPa']:.3f} MPa "
+              f"({r['added_pct']:.1f} %)")
     if args.point_only:
         return
     print(f"{report['curves']} curves of {report['data']} up to {report['max_strain']:g}, "

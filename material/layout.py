@@ -24,4 +24,8 @@ NET_DECOMP_END = NET_G_REF + 5  # K
 VAP_LATENT = NET_G_REF + 6  # J/kg, taken up uniformly between VAP_ONSET and VAP_END
 VAP_ONSET = NET_G_REF + 7  # K
 VAP_END = NET_G_REF + 8  # K: a particle past it is vapour (sph_impact/departure.py)
-EXTENSIONS_START = NET_G_REF + 9
+# the network's melt window (material/network.py): NET_MELT_END = 0 leaves the network on at
+# every temperature
+NET_MELT_ONSET = NET_G_REF + 9  # K
+NET_MELT_END = NET_G_REF + 10  # K
+EXTENSIONS_START = NET_G_REF + 11

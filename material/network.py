@@ -11,8 +11,14 @@ rate 1/lambda), carried beside the Johnson–Cook state and added to its stress:
     s_N   = G_N(T) dev(B)                             its deviatoric (Cauchy) stress
     psi   = G_N / 2 (tr B - 3 - ln det B)             its free energy per unit volume
     lambda(T) = lambda_ref exp(Ea / R (1/T - 1/T_ref))      Arrhenius shift
-    G_N(T)    = G_ref T / T_ref g_d(T)                      entropic, times g_d
+    G_N(T)    = G_ref T / T_ref g_m(T) g_d(T)               entropic, times g_m and g_d
+    g_m(T)    = 0 below T_melt_onset, 1 above T_melt_end, a smoothstep between (melt window)
     g_d(T)    = 1 below T_onset, 0 above T_end, a smoothstep between (decomposition)
+
+g_m is optional (T_melt_end = 0: g_m = 1 at every temperature). With it the network is the
+melt's alone: below the melting range the load is carried by the crystallites, and Johnson–
+Cook, fitted to measured curves that hold whatever network stress the solid has, already
+describes it (docs/material.md, "Transient network").
 
 B follows the total deformation, so Johnson–Cook plastic flow does not erase the stretch it
 stores. The update over a step of constant velocity gradient L is split (Strang): relax half
@@ -63,9 +69,24 @@ def decomposition_factor(p, T):
 
 
 @njit(cache=True)
+def melt_factor(p, T):
+    """g_m(T): 0 up to the melt window's onset, 1 from its end, a smoothstep between; 1 at
+    every temperature when the window's end is 0 (no window)."""
+    onset, end = p[layout.NET_MELT_ONSET], p[layout.NET_MELT_END]
+    if T >= end:
+        return 1.0
+    if T <= onset:
+        return 0.0
+    x = (T - onset) / (end - onset)
+    return x * x * (3.0 - 2.0 * x)
+
+
+@njit(cache=True)
 def modulus(p, T):
-    """G_N(T) [Pa]: entropic (proportional to T), cut by decomposition."""
-    return p[layout.NET_G_REF] * T / p[layout.NET_T_REF] * decomposition_factor(p, T)
+    """G_N(T) [Pa]: entropic (proportional to T), opened by the melt window, cut by
+    decomposition."""
+    return (p[layout.NET_G_REF] * T / p[layout.NET_T_REF] * melt_factor(p, T)
+            * decomposition_factor(p, T))
 
 
 @njit(cache=True)

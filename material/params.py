@@ -12,6 +12,7 @@ TOML layout (every key has its unit in its name; MPa for stresses)::
     [extensions.NAME]  coefficient = value ...   (see material.extensions.REGISTRY)
     [network]       G_ref_MPa T_ref_K relaxation_time_ref_s activation_energy_kJ_per_mol
                     decomposition_onset_K decomposition_end_K   (material/network.py)
+                    melt_onset_K melt_end_K   (optional: the melt window; off when absent)
     [network.sources]  one string per [network] key: where its value comes from
     [network.ranges]   [low, high] per uncertain [network] key, in its unit: the plausible
                        range its source gives (the robustness study, sph_impact/robustness.py)
@@ -111,6 +112,9 @@ class Network:
     activation_energy_J_per_mol: float = 60e3
     decomposition_onset_K: float = 620.0
     decomposition_end_K: float = 720.0
+    # the melt window: 0 and 0 (the default) leave the network on at every temperature
+    melt_onset_K: float = 0.0
+    melt_end_K: float = 0.0
     sources: dict[str, str] = field(default_factory=dict, compare=False)
     ranges: dict[str, tuple[float, float]] = field(default_factory=dict, compare=False)
 
@@ -124,7 +128,8 @@ NETWORK_KEYS = {"G_ref_MPa": ("G_ref_Pa", MPA), "T_ref_K": ("T_ref_K", 1.0),
                 "relaxation_time_ref_s": ("relaxation_time_ref_s", 1.0),
                 "activation_energy_kJ_per_mol": ("activation_energy_J_per_mol", 1e3),
                 "decomposition_onset_K": ("decomposition_onset_K", 1.0),
-                "decomposition_end_K": ("decomposition_end_K", 1.0)}
+                "decomposition_end_K": ("decomposition_end_K", 1.0),
+                "melt_onset_K": ("melt_onset_K", 1.0), "melt_end_K": ("melt_end_K", 1.0)}
 
 
 @dataclass(frozen=True)
@@ -184,6 +189,7 @@ class Material:
             net.G_ref_Pa, net.T_ref_K, net.relaxation_time_ref_s,
             net.activation_energy_J_per_mol, net.decomposition_onset_K,
             net.decomposition_end_K)
+        p[layout.NET_MELT_ONSET], p[layout.NET_MELT_END] = net.melt_onset_K, net.melt_end_K
         p[layout.EXTENSIONS_START:] = extensions.defaults()
         for name, coefs in self.extensions.items():
             for coef, value in coefs.items():
@@ -259,6 +265,14 @@ def validate(mat: Material, source: str = "parameters") -> None:
     _check(net.decomposition_end_K > net.decomposition_onset_K, source,
            "network.decomposition_end_K",
            f"> decomposition_onset_K = {net.decomposition_onset_K}", net.decomposition_end_K)
+    if net.melt_onset_K != 0.0 or net.melt_end_K != 0.0:
+        _check(net.melt_onset_K > 0, source, "network.melt_onset_K",
+               "> 0 (or melt_onset_K and melt_end_K both absent: no melt window)",
+               net.melt_onset_K)
+        _check(net.melt_end_K > net.melt_onset_K, source, "network.melt_end_K",
+               f"> melt_onset_K = {net.melt_onset_K}", net.melt_end_K)
+        _check(net.melt_end_K <= net.decomposition_onset_K, source, "network.melt_end_K",
+               f"<= decomposition_onset_K = {net.decomposition_onset_K}", net.melt_end_K)
     for key, text in net.sources.items():
         _check(key in NETWORK_KEYS and isinstance(text, str) and text.strip() != "", source,
                f"network.sources.{key}", f"a text for one of {sorted(NETWORK_KEYS)}", text)
@@ -430,8 +444,10 @@ def to_dict(mat: Material) -> dict:
     if mat.extensions:
         doc["extensions"] = {k: dict(v) for k, v in mat.extensions.items()}
     if mat.network != Network():
+        windowed = mat.network.melt_end_K != 0.0
         net = {key: getattr(mat.network, attr) / factor
-               for key, (attr, factor) in NETWORK_KEYS.items()}
+               for key, (attr, factor) in NETWORK_KEYS.items()
+               if windowed or not key.startswith("melt_")}
         if mat.network.sources:
             net["sources"] = dict(mat.network.sources)
         if mat.network.ranges:

@@ -191,8 +191,8 @@ def test_the_console_command_runs_and_refuses_bad_input_in_one_line(tmp_path) ->
                          capture_output=True, text=True, cwd=tmp_path)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     assert bad.stderr.strip().splitlines() == [
-        "ionoheal: error: table9: expected a preset name (table3, table7, table7_network) or a "
-        "TOML file"]
+        "ionoheal: error: table9: expected a preset name (table3, table7, table7_melt_network, "
+        "table7_network) or a TOML file"]
 
 
 def test_a_bug_keeps_its_traceback_and_says_it_is_one(monkeypatch, capsys) -> None:

@@ -18,6 +18,7 @@ from material.network import (
     decomposition_factor,
     expm_into,
     free_energy,
+    melt_factor,
     modulus,
     relaxation_time,
     uniaxial_recoil_strain,
@@ -205,6 +206,51 @@ def test_the_relaxation_time_shifts_by_arrhenius_and_the_modulus_by_temperature(
     assert modulus(p, 720.0) == 0.0
 
 
+def test_the_melt_window_opens_the_modulus_smoothly_and_is_absent_by_default() -> None:
+    base = load("table7")
+    p = dataclasses.replace(base, network=Network(G_ref_Pa=1e6)).packed()
+    assert p[layout.NET_MELT_END] == 0.0
+    for T in (200.0, 296.0, 333.0, 463.0):  # no window: the modulus as before, exactly
+        assert melt_factor(p, T) == 1.0
+        assert modulus(p, T) == 1e6 * T / 463.0
+    windowed = Network(G_ref_Pa=1e6, melt_onset_K=333.15, melt_end_K=367.0)
+    q = dataclasses.replace(base, network=windowed).packed()
+    T = np.linspace(320.0, 380.0, 121)
+    g = np.array([melt_factor(q, x) for x in T])
+    assert np.all(g[T <= 333.15] == 0.0) and np.all(g[T >= 367] == 1.0)
+    assert np.all(np.diff(g) >= 0) and melt_factor(q, 350.075) == pytest.approx(0.5)
+    # a smoothstep: its slope is zero at both ends of the window
+    assert melt_factor(q, 333.15 + 1e-3) < 1e-8 and 1.0 - melt_factor(q, 367.0 - 1e-3) < 1e-8
+    assert modulus(q, 333.15) == 0.0 and modulus(q, 400.0) == modulus(p, 400.0)
+
+
+def test_below_its_melt_window_the_point_is_johnson_cook_bit_for_bit() -> None:
+    """table7_melt_network carries no network stress at the tensile data's temperatures
+    (23-60 °C, up to its window's onset at 333.15 K, 60 °C): there it is Table 7 to the last bit."""
+    melt, t7 = load("table7_melt_network"), load("table7")
+    assert melt.johnson_cook == t7.johnson_cook and melt.network.melt_onset_K == 333.15
+    for T, rate, thermal in ((296.0, 1e-3, "isothermal"), (296.0, 1.0, "adiabatic"),
+                             (313.0, 0.1, "isothermal"), (333.15, 10.0, "isothermal")):
+        a = uniaxial_curve(melt, T, rate, strain_path(1.0, 400), thermal)
+        b = uniaxial_curve(t7, T, rate, strain_path(1.0, 400), thermal)
+        assert np.array_equal(a.stress_Pa, b.stress_Pa)
+    # above theta_melt the network is on: the melt keeps a stress Johnson–Cook does not give
+    a = uniaxial_curve(melt, 400.0, 10.0, strain_path(1.0, 400), "isothermal")
+    b = uniaxial_curve(t7, 400.0, 10.0, strain_path(1.0, 400), "isothermal")
+    assert a.stress_Pa[-1] - b.stress_Pa[-1] > 0.5e6
+
+
+def test_the_melt_network_preset_names_a_source_for_every_value() -> None:
+    mat = load("table7_melt_network")
+    assert set(mat.network.sources) == set(NETWORK_KEYS)
+    assert mat.network.melt_end_K == mat.johnson_cook.theta_melt_K
+    shared = load("table7_network").network
+    assert dataclasses.replace(mat.network, melt_onset_K=0.0, melt_end_K=0.0) == shared
+    back = from_dict(to_dict(mat), "round trip")
+    assert back.network == mat.network and np.array_equal(back.packed(), mat.packed())
+    assert "melt_onset_K" not in to_dict(load("table7_network"))["network"]
+
+
 def test_without_a_modulus_the_network_carries_no_stress() -> None:
     p = load("table7").packed()
     assert p[layout.NET_G_REF] == 0.0
@@ -244,6 +290,12 @@ def test_the_preset_names_a_source_for_every_value() -> None:
     ({"ranges": {"G_MPa": [0.5, 2.0]}}, "network.ranges.G_MPa: expected one of"),
     ({"ranges": {"G_ref_MPa": [2.0, 0.5]}}, "network.ranges.G_ref_MPa: expected [low, high]"),
     ({"ranges": {"G_ref_MPa": 2.0}}, "network.ranges.G_ref_MPa: expected [low, high]"),
+    ({"melt_onset_K": 333.0}, "network.melt_end_K: expected > melt_onset_K = 333"),
+    ({"melt_onset_K": 367.0, "melt_end_K": 333.0},
+     "network.melt_end_K: expected > melt_onset_K = 367"),
+    ({"melt_end_K": 367.0}, "network.melt_onset_K: expected > 0"),
+    ({"melt_onset_K": 333.0, "melt_end_K": 700.0},
+     "network.melt_end_K: expected <= decomposition_onset_K = 620"),
     ({"G_ref_MPa": 1.0, "ranges": {"G_ref_MPa": [1.5, 2.0]}},
      "network.ranges.G_ref_MPa: expected [low, high] around the set's value 1"),
 ])
