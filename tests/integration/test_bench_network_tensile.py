@@ -1,27 +1,38 @@
-"""End to end (the extended model's tensile benchmark, its light part): bench/network_tensile.py
---point-only says what each network set adds to Table 7's material-point stress at the
-bundled data's conditions, and a bad set name is one line, not a traceback."""
+"""The extended model's tensile benchmark, its light part: bench/network_tensile.py's
+point_added (what --point-only prints) says what each network set adds to Table 7's
+material-point stress at the bundled data's conditions, and a bad set name is one line, not
+a traceback."""
 
-import json
+import importlib.util
 import subprocess
 import sys
 from pathlib import Path
+
+from calibration.data.tensile import read_tensile_dataset
+from ionoheal.paper import REFERENCE_DATA
 
 ROOT = Path(__file__).resolve().parents[2]
 BENCH = ROOT / "bench" / "network_tensile.py"
 
 
+def _bench_module():
+    """The script as a module, run in this process so that its kernels' compilation is
+    the conftest's to leave out of the test's time."""
+    spec = importlib.util.spec_from_file_location("network_tensile_bench", BENCH)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def test_the_melt_network_adds_nothing_where_the_network_everywhere_adds_stress() -> None:
-    out = subprocess.run([sys.executable, str(BENCH), "--point-only", "--json", "--sets",
-                          "table7,table7_network,table7_melt_network"],
-                         capture_output=True, text=True, cwd=ROOT, check=True)
-    rows = json.loads(out.stdout)["point"]
+    rows = _bench_module().point_added(read_tensile_dataset(REFERENCE_DATA),
+                                       ["table7_network", "table7_melt_network"])
     by_set: dict[str, list[dict]] = {}
     for r in rows:
         by_set.setdefault(r["set"], []).append(r)
-    assert set(by_set) == {"table7_network", "table7_melt_network"}  # table7 has no network
+    assert set(by_set) == {"table7_network", "table7_melt_network"}
     assert len(by_set["table7_melt_network"]) == len(by_set["table7_network"]) > 20
-    # below its 333 K window (the data reach 60 °C) the melt network is exactly absent
+    # up to its window's onset at 60 °C, the data's top, the melt network is exactly absent
     assert all(r["added_MPa"] == 0.0 for r in by_set["table7_melt_network"])
     # the network at every temperature adds more than 2 % at strain 1 but at the three
     # slowest conditions (23 °C at 0.0045 1/s, 40 and 60 °C at 0.0076 1/s), where it has
