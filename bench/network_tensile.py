@@ -47,27 +47,27 @@ SETS = ("table7", "table7_network", "table7_melt_network")
 POINT_STRAINS = (0.5, 1.0)
 
 
-def point_added(dataset, network_sets: list[str]) -> list[dict]:
-    """Per test condition and network set: the network's addition to Table 7's point stress
-    [MPa, %]."""
+def point_added(dataset, networks: dict[str, params.Material]) -> list[dict]:
+    """Per test condition and network set (name -> set): the network's addition to Table 7's
+    point stress [MPa, %]."""
     plain = params.load("table7")
     rows, seen = [], set()
+    path = strain_path(max(POINT_STRAINS), 1000)
     for c in dataset.curves:
         key = (round(c.temperature_C, 1), round(c.strain_rate_per_s, 9))
         if key in seen:
             continue
         seen.add(key)
-        path = strain_path(max(POINT_STRAINS), 1000)
         a = uniaxial_curve(plain, c.temperature_K, c.strain_rate_per_s, path)
-        for name in network_sets:
-            b = uniaxial_curve(params.load(name), c.temperature_K, c.strain_rate_per_s, path)
+        s0 = {e: float(np.interp(e, a.strain, a.stress_Pa)) / 1e6 for e in POINT_STRAINS}
+        for name, material in networks.items():
+            b = uniaxial_curve(material, c.temperature_K, c.strain_rate_per_s, path)
             for e in POINT_STRAINS:
-                s0 = float(np.interp(e, a.strain, a.stress_Pa)) / 1e6
                 s1 = float(np.interp(e, b.strain, b.stress_Pa)) / 1e6
                 rows.append({"set": name, "temperature_C": c.temperature_C,
                              "strain_rate_per_s": c.strain_rate_per_s, "strain": e,
-                             "table7_MPa": s0, "added_MPa": s1 - s0,
-                             "added_pct": 100.0 * (s1 - s0) / s0})
+                             "table7_MPa": s0[e], "added_MPa": s1 - s0[e],
+                             "added_pct": 100.0 * (s1 - s0[e]) / s0[e]})
     return rows
 
 
@@ -98,14 +98,13 @@ def main() -> None:
                         help="only the network's addition on the material point")
     args = parser.parse_args()
     sets = [name.strip() for name in args.sets.split(",") if name.strip()]
-    for name in sets:  # a bad name fails here, in one line, before any FE run
-        try:
-            params.load(name)
-        except params.ParameterError as exc:
-            parser.error(f"--sets: {exc}")
+    try:  # a bad name fails here, in one line, before any FE run
+        materials = {name: params.load(name) for name in sets}
+    except params.ParameterError as exc:
+        parser.error(f"--sets: {exc}")
     data = read_tensile_dataset(args.data)
-    report = {"data": str(args.data),
-              "point": point_added(data, [n for n in sets if params.load(n).network.active])}
+    report = {"data": str(args.data), "point": point_added(
+        data, {name: m for name, m in materials.items() if m.network.active})}
     if not args.point_only:
         dataset = workflows.cut_at_strain(data, args.max_strain)
         with tempfile.TemporaryDirectory() as tmp, ForwardRunner(

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from calibration.data.tensile import read_tensile_dataset
 from ionoheal.paper import REFERENCE_DATA
+from material.params import load
 
 ROOT = Path(__file__).resolve().parents[2]
 BENCH = ROOT / "bench" / "network_tensile.py"
@@ -25,8 +26,8 @@ def _bench_module():
 
 
 def test_the_melt_network_adds_nothing_where_the_network_everywhere_adds_stress() -> None:
-    rows = _bench_module().point_added(read_tensile_dataset(REFERENCE_DATA),
-                                       ["table7_network", "table7_melt_network"])
+    networks = {name: load(name) for name in ("table7_network", "table7_melt_network")}
+    rows = _bench_module().point_added(read_tensile_dataset(REFERENCE_DATA), networks)
     by_set: dict[str, list[dict]] = {}
     for r in rows:
         by_set.setdefault(r["set"], []).append(r)
