@@ -244,8 +244,12 @@ def test_the_melt_network_preset_names_a_source_for_every_value() -> None:
     mat = load("table7_melt_network")
     assert set(mat.network.sources) == set(NETWORK_KEYS)
     assert mat.network.melt_end_K == mat.johnson_cook.theta_melt_K
-    shared = load("table7_network").network
-    assert dataclasses.replace(mat.network, melt_onset_K=0.0, melt_end_K=0.0) == shared
+    # a copy of table7_network but for the window: every other value, each section's too
+    unwindowed = dataclasses.replace(mat.network, melt_onset_K=0.0, melt_end_K=0.0)
+    assert {k: v for k, v in mat.network.sources.items() if not k.startswith("melt_")} == load(
+        "table7_network").network.sources
+    assert dataclasses.replace(mat, name="table7_network", network=unwindowed) == load(
+        "table7_network")
     back = from_dict(to_dict(mat), "round trip")
     assert back.network == mat.network and np.array_equal(back.packed(), mat.packed())
     assert "melt_onset_K" not in to_dict(load("table7_network"))["network"]
