@@ -21,18 +21,23 @@ $(VENV)/.installed-test: pyproject.toml | $(BIN)/python
 demo: $(VENV)/.installed
 	$(BIN)/ionoheal demo --out out/demo
 
+# One pytest process per core (pytest-xdist), each test file on one of them, so that a file's
+# shared fixtures are built once; a fresh clone's kernel compilation, one core's work, then
+# runs on every core (docs/testing.md).
+PYTEST_PARALLEL := -n auto --dist loadfile
+
 # the fast tiers (tests/unit, tests/integration): pytest's default selection
 test-fast: $(VENV)/.installed-test
 	$(BIN)/ruff check .
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q $(PYTEST_PARALLEL)
 
 # everything, the acceptance tier (tests/acceptance, marked slow) included: what CI runs
 test: $(VENV)/.installed-test
 	$(BIN)/ruff check .
-	$(BIN)/pytest -q -m "slow or not slow"
+	$(BIN)/pytest -q $(PYTEST_PARALLEL) -m "slow or not slow"
 
 test-slow: $(VENV)/.installed-test
-	$(BIN)/pytest -q -m slow
+	$(BIN)/pytest -q $(PYTEST_PARALLEL) -m slow
 
 clean:
 	rm -rf $(VENV) out .pytest_cache build

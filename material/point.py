@@ -167,7 +167,8 @@ def uniaxial_curve(
         raise ValueError(f"strain_rate_per_s: expected > 0, got {strain_rate_per_s}")
     if not temperature_K > 0:
         raise ValueError(f"temperature: expected above absolute zero, got {temperature_K} K")
-    strain = np.asarray(strain, dtype=float)
+    # contiguous: a strided view would compile the kernel a second time, for that layout
+    strain = np.ascontiguousarray(strain, dtype=float)
     steps = np.diff(strain)
     if np.any(steps == 0):
         raise ValueError("strain path: consecutive strains must differ")
@@ -181,7 +182,7 @@ def uniaxial_curve(
     if mode == _PRESCRIBED:
         if temperature_history is None:
             raise ValueError("thermal='prescribed' needs temperature_history=(strain, T_K)")
-        hist_strain, hist_T = (np.asarray(a, dtype=float) for a in temperature_history)
+        hist_strain, hist_T = (np.ascontiguousarray(a, dtype=float) for a in temperature_history)
     else:
         hist_strain, hist_T = np.zeros(1), np.zeros(1)
     stress, eps_p, T = _uniaxial_path(

@@ -5,12 +5,20 @@ what a plain ``pytest`` runs; tests/acceptance holds the physics checks, marked 
 its conftest. The guard fails a fast-tier test whose setup or call takes longer than
 FAST_LIMIT_S, less the time Numba spent compiling or loading kernels in it (a fresh clone
 compiles on first use; that is not the test's cost).
+
+`make test` and `make test-fast` run one pytest process per core (pytest-xdist). Each such
+worker runs Numba's parallel loops on its share of the cores (one thread each on two cores):
+two processes of two threads each on two cores spend the time in the OpenMP layer's waits
+for a descheduled thread, a 1.8 s FE test took 16 s that way. The tests that check a parallel
+loop against its serial answer ask for two threads (the ``two_threads`` fixture).
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
+import numba
 import pytest
 from numba.core import event
 
@@ -66,6 +74,30 @@ def pytest_runtest_makereport(item, call):
         report.longrepr = (f"{item.nodeid}: {report.when} took {own_s:.1f} s (compilation "
                            f"left out), over the fast tiers' limit of {FAST_LIMIT_S:g} s: make "
                            "it cheaper or move it to tests/acceptance")
+
+
+def worker_threads() -> int:
+    """Numba threads for this pytest process: all of Numba's, divided among the xdist
+    workers when there are several."""
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    return max(1, numba.config.NUMBA_NUM_THREADS // workers)
+
+
+@pytest.fixture(autouse=True)
+def _numba_threads_of_this_worker():
+    """Each test starts on this process's share of the cores (set per test: Numba's thread
+    count belongs to the calling thread)."""
+    numba.set_num_threads(worker_threads())
+    yield
+
+
+@pytest.fixture
+def two_threads() -> int:
+    """Run the test's parallel loops on two threads (one where Numba has one), whatever the
+    process's share of the cores: a race between threads shows only with several."""
+    n = min(2, numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(n)
+    return n
 
 
 @pytest.fixture(scope="session")

@@ -118,10 +118,10 @@ def _dense_sweeps(st):
 
 
 @pytest.mark.parametrize("kernel", ["cubic_spline", "wendland_c2"])
-def test_sweeps_over_half_lists_equal_the_sums_over_every_pair(kernel) -> None:
-    """Each pair is evaluated once and given to both particles, slab by slab (two threads or
-    more): the result is the plain sum over all ordered pairs, to round-off, with either
-    kernel (the sweeps' vectorised pair terms call the kernel's shape)."""
+def test_sweeps_over_half_lists_equal_the_sums_over_every_pair(kernel, two_threads) -> None:
+    """Each pair is evaluated once and given to both particles, slab by slab on two threads:
+    the result is the plain sum over all ordered pairs, to round-off, with either kernel (the
+    sweeps' vectorised pair terms call the kernel's shape)."""
     st = _blob(3, spacing_m=0.4e-3, kernel=kernel)
     assert len(st.scratch["slabs"]) - 1 >= 4  # the blob has slabs to run in parallel
     G, heat, work_as, mu_max, a = _dense_sweeps(st)

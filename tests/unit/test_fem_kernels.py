@@ -3,12 +3,13 @@ and exact solutions."""
 
 import dataclasses
 
+import numba
 import numpy as np
 import pytest
 from skfem import MeshHex
 
 from fem_tensile.discretization import discretize
-from fem_tensile.fbar import element_system
+from fem_tensile.fbar import BLOCK, element_system
 from fem_tensile.finite_strain import point_update, trial_strain_derivative_into
 from fem_tensile.reduced import BandFactor, Factor, factorize, is_symmetric, reduced_pattern
 from material import linalg3, params
@@ -139,6 +140,27 @@ def test_fbar_element_tangent_equals_finite_differences(table7) -> None:
                                False, I, I)[0]
         fd[:, k] = (d.assemble_vector(plus) - d.assemble_vector(minus)) / (2 * h)
     np.testing.assert_allclose(Kg, fd, atol=1e-6 * np.abs(fd).max())
+
+
+def test_fbar_element_system_on_two_threads_equals_one_thread(table7, two_threads) -> None:
+    """The element loop runs blocks of BLOCK elements on parallel threads, each writing only its
+    own elements: 72 elements (three blocks) on two threads give one thread's arrays bit for
+    bit, the trial states and tangents included."""
+    p = table7.packed()
+    mesh = MeshHex.init_tensor(np.linspace(0, 8e-3, 9), np.linspace(0, 3e-3, 4),
+                               np.linspace(0, 3e-3, 4))
+    d = discretize(mesh)
+    assert d.w.shape[0] > 2 * BLOCK
+    u = 1e-4 * np.random.default_rng(3).standard_normal(d.n_dofs)
+    cp, ee, ep, T = _state(*d.w.shape)
+    I = _identity(*d.w.shape)
+    parallel = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True, I, I)
+    numba.set_num_threads(1)
+    serial = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True, I, I)
+    assert two_threads == 2 or numba.config.NUMBA_NUM_THREADS == 1
+    assert parallel[-1] > 0 and parallel[4].max() > 0  # no element inverted; some yield
+    for a, b in zip(parallel, serial, strict=True):
+        np.testing.assert_array_equal(a, b)
 
 
 def test_patch_of_distorted_elements_carries_a_homogeneous_stretch_exactly(table7) -> None:
