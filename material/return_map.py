@@ -18,7 +18,7 @@ point and step; :func:`update` allocates and calls it. The SPH solver calls
 """
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from material.elasticity import moduli
 from material.johnson_cook import flow_stress
@@ -156,19 +156,6 @@ def update_into(p, eps_e, eps_p, deps, dt, T, tau, eps_e_new, D, with_tangent, d
             eps_e_new[i, j] = dev + (vol / 3.0 if i == j else 0.0)
             tau[i, j] = 2.0 * G * dev + (K * vol if i == j else 0.0)
     return eps_p + dg
-
-
-@njit(cache=True, parallel=True)
-def update_batch(p, eps_e, eps_p, deps, dt, T):
-    """:func:`update` over N points: eps_e, deps (N, 3, 3); eps_p, T (N,)."""
-    n = eps_p.shape[0]
-    tau = np.empty((n, 3, 3))
-    eps_e_new = np.empty((n, 3, 3))
-    eps_p_new = np.empty(n)
-    D = np.empty((n, 3, 3, 3, 3))
-    for q in prange(n):
-        tau[q], eps_e_new[q], eps_p_new[q], D[q] = update(p, eps_e[q], eps_p[q], deps[q], dt, T[q])
-    return tau, eps_e_new, eps_p_new, D
 
 
 @njit(cache=True)

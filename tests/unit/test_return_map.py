@@ -17,7 +17,6 @@ from material.return_map import (
     equivalent_rate,
     plastic_increment,
     update,
-    update_batch,
     update_into,
 )
 
@@ -145,19 +144,6 @@ def test_deviatoric_return_shares_the_hencky_return(table7: Material) -> None:
                                         equivalent_rate(deps, dt) * dt)
     np.testing.assert_allclose(s, tau - np.trace(tau) / 3 * np.eye(3), rtol=1e-12, atol=1e-3)
     assert eps_p_sph == pytest.approx(eps_p_new, rel=1e-12)
-
-
-def test_batch_update_equals_pointwise(table7: Material) -> None:
-    p, eps_e, eps_p, deps, dt, T = _uniaxial_plastic_state(table7, 5.0, 300.0)
-    n = 5
-    scales = np.linspace(0.2, 1.5, n)
-    ee = np.stack([eps_e * s for s in scales])
-    de = np.stack([deps] * n)
-    out = update_batch(p, ee, np.full(n, eps_p), de, dt, np.full(n, T))
-    for q in range(n):
-        single = update(p, ee[q], eps_p, de[q], dt, T)
-        for a, b in zip(out, single, strict=True):
-            np.testing.assert_array_equal(a[q], b)
 
 
 def closed_form_isothermal(mat: Material, eps_p: np.ndarray, T: float):
