@@ -1,6 +1,6 @@
 """The extended model's Table 6 verdicts over its parameters' plausible ranges.
 
-    python bench/robustness.py [--json] [--material table7_network] [--spacing-mm 0.5]
+    python bench/robustness.py [--json] [--material table7_melt_network] [--spacing-mm 0.5]
                                [--end-us 300] [--workers 2] [--out DIR]
 
 Writes each variant of sph_impact.robustness (the set, and each key of its [network.ranges]
@@ -28,7 +28,7 @@ from material import params  # noqa: E402
 from material.fileio import atomic_write_text  # noqa: E402
 from sph_impact import robustness  # noqa: E402
 from sph_impact.paper_tests import PAPER_IMPACT_TESTS, read_impact_tests  # noqa: E402
-from sph_impact.sweep import matches_table6  # noqa: E402
+from sph_impact.sweep import PLATE_MODELS, matches_table6  # noqa: E402
 
 DEFAULT_SPACING_MM = 0.5  # the spacing of the two models' comparison in docs/healing.md
 
@@ -79,8 +79,9 @@ def run(out: Path, material: str, spacing_mm: float, end_us: float | None, worke
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
-    parser.add_argument("--material", default="table7_network",
-                        help="a preset or TOML with a [network.ranges] table")
+    parser.add_argument("--material", default=PLATE_MODELS["extended"],
+                        help="a preset or TOML with a [network.ranges] table (default: the "
+                             "extended model's)")
     parser.add_argument("--spacing-mm", type=float, default=DEFAULT_SPACING_MM)
     parser.add_argument("--end-us", type=float, default=None,
                         help="end every run here at the latest (default: the stop rule's)")

@@ -148,8 +148,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="every test of the table on Dask: DIR/testN, DIR/table6.md")
     p.add_argument("--model", default=None,
                    help="the plate's material: jc (Table 7, the default), extended (Table 7 "
-                        "plus the transient network, table7_network), or a preset or TOML "
-                        "path")
+                        "plus the transient network across the melt window, "
+                        "table7_melt_network), or a preset or TOML path")
     # sph_impact.sweep.PROJECTILES, spelt out: the parser does not import the solver
     # (tests/integration/test_cli_impact.py checks the two agree)
     p.add_argument("--projectile", choices=("rigid", "deformable"), default=None,

@@ -95,7 +95,7 @@ class ImpactSettings:
     spacing_mm: float = 0.4
     end_us: float | None = None  # None: the stop rule's own limit (300 us)
     tests: tuple[int, ...] = (1, 2, 3, 4, 5, 6)
-    extended: bool = False  # the same tests with the extended model too (Table 7 + network)
+    extended: bool = False  # the same tests with the extended model too (sweep.PLATE_MODELS)
 
 
 @dataclass(frozen=True)

@@ -173,11 +173,12 @@ def table6_section(rec: dict) -> list[Block]:
                          "these settings ([impact] extended): only the baseline is shown. ")
     else:
         extended_text = (f"The extended model ({ext['model']}: Table 7 plus a transient "
-                         "network, a melt with elastic memory) matches "
+                         "network, a melt with elastic memory, across a melt window from "
+                         "the top of the tensile tests' temperatures to theta_melt) matches "
                          f"{ext['matched']} of {ext['count']}, in the second table; its "
-                         "network values are literature estimates, not fixed against the "
-                         "tensile data, and Johnson–Cook is not refitted with it "
-                         "(docs/healing.md, The extended model). ")
+                         "network values are literature estimates, and below the window, "
+                         "where the tensile tests are, it adds nothing, so Table 7's "
+                         "Johnson–Cook stands (docs/healing.md, The extended model). ")
     blocks: list[Block] = [
         Para(f"Impact tests of {rec['tests_source']} (the paper's Table 1 and Table 6, the "
              f"exit melt zones of §3.1) against the SPH baseline: Table 7 Johnson–Cook with its "

@@ -1,4 +1,4 @@
-"""How robust the extended model's Table 6 verdicts are over its uncertain parameters.
+"""How robust a network model's Table 6 verdicts are over its uncertain parameters.
 
 A parameter set with ``[network.ranges]`` (material/params.py) names the plausible range of
 each uncertain value of its network. :func:`variants` makes the one-at-a-time design: the set

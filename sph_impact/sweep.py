@@ -35,8 +35,12 @@ from sph_impact.run import run_case
 SWEEP_SPACING_MM = 0.4
 MELT_ZONE_KEY = "exit_melt_zone_diameter_mm"  # the observation column of impact_tests.csv
 # The plate models by the names of the healing comparison: the paper's Johnson–Cook (Table 7)
-# and the extended model, Table 7 plus the transient network (material/network.py).
-PLATE_MODELS = {"jc": "table7", "extended": "table7_network"}
+# and the extended model, Table 7 plus the transient network (material/network.py) opened
+# across a melt window from 60 °C to theta_melt. The window makes it the network set that
+# fits the tensile data as Table 7 does (at 23-60 °C it adds nothing, so Table 7's values
+# stand); the network at every temperature (table7_network) adds 2-35 % to the stress of the
+# tensile tests and fits them worse (docs/healing.md, "The extended model on the tensile data").
+PLATE_MODELS = {"jc": "table7", "extended": "table7_melt_network"}
 # The projectile: the paper's rigid sphere held to the plate normal (§2.5), or a deformable
 # aluminium 2024-T351 sphere (Johnson–Cook, sph_impact/materials), one of the named causes
 # the healing comparison switches (docs/healing.md).

@@ -26,7 +26,8 @@ WARMUP_TEST = 1
 WARMUP_SPACING_MM = 1.0
 WARMUP_END_US = 1.0
 # Either plate model compiles the same functions (the network is a branch inside them, not a
-# kernel of its own); the extended one also runs that branch once.
+# kernel of its own); the extended one also runs that branch, in the particles hotter than
+# its melt window's onset.
 WARMUP_MODEL = "extended"
 
 

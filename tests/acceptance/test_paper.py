@@ -86,8 +86,8 @@ def test_the_records_hold_what_the_steps_wrote(tiny_run) -> None:
             assert (row["v_out_km_s"], row["healed_simulated"]) == (result["v_out_km_s"],
                                                                     result["healed"])
     assert json.loads((out / "impact" / "extended" / "test1" / "result.json").read_text())[
-        "model"] == "table7_network"
-    assert "The extended model, table7_network:" in (out / "report.md").read_text()
+        "model"] == "table7_melt_network"
+    assert "The extended model, table7_melt_network:" in (out / "report.md").read_text()
     for row in _record(out, "taylor")["rows"]:
         bar = json.loads((out / "taylor" / f"v{row['velocity_m_s']:g}" / "result.json")
                          .read_text())
