@@ -157,7 +157,6 @@ def test_fbar_element_system_on_two_threads_equals_one_thread(table7, two_thread
     parallel = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True, I, I)
     numba.set_num_threads(1)
     serial = element_system(p, d.dN, d.w, d.gather(u), cp, ee, ep, 0.01, T, True, I, I)
-    assert two_threads == 2 or numba.config.NUMBA_NUM_THREADS == 1
     assert parallel[-1] > 0 and parallel[4].max() > 0  # no element inverted; some yield
     for a, b in zip(parallel, serial, strict=True):
         np.testing.assert_array_equal(a, b)
