@@ -127,9 +127,10 @@ class NoiseModel:
         return np.maximum(sigma, self.relative * MIN_SIGMA_OF_PEAK * self.peak_MPa)
 
     def whiten(self, z: np.ndarray) -> np.ndarray:
-        """Standardized residuals along the curve (in its point order), whitened."""
+        """Standardized residuals along the curve (in its point order), whitened; z may be
+        (points, k): each column whitened (a Jacobian's)."""
         z = np.asarray(z, float)
-        if self.rho == 0.0 or z.size < 2:
+        if self.rho == 0.0 or len(z) < 2:
             return z
         w = np.empty_like(z)
         w[0] = z[0]

@@ -4,7 +4,12 @@ import numpy as np
 from numba import njit
 
 from material import layout
-from material.extensions import modulus_factor
+from material.extensions import MODULUS_EXTENSION_SLOTS, modulus_factor
+
+# The packed slots :func:`moduli` reads (the material point's sensitivities skip it along a
+# direction that moves none of them)
+MODULUS_SLOTS = (layout.N_E_POINTS, *range(layout.E_T0, layout.E_E0 + layout.MAX_E_POINTS),
+                 layout.NU, layout.EPS0, *MODULUS_EXTENSION_SLOTS)
 
 
 @njit(cache=True)

@@ -138,6 +138,9 @@ _register(Extension(
 ))
 
 N_SLOTS = len(_SLOTS)
+# the slots of the extensions on the modulus (modulus_factor reads them)
+MODULUS_EXTENSION_SLOTS = tuple(index for (name, _), index in _SLOTS.items()
+                                if REGISTRY[name].acts_on == "modulus")
 PACKED_SIZE = layout.EXTENSIONS_START + N_SLOTS
 
 # Slot constants, frozen into the compiled kernels below.

@@ -114,6 +114,50 @@ def test_joint_fit_on_noisy_data_from_table3_values(table7) -> None:
     assert fit.chi2 / fit.n_points == pytest.approx(1.0, abs=0.1)
 
 
+@pytest.mark.parametrize("spec", [ModelSpec(), ModelSpec(("rate_dependent_modulus",
+                                                          "self_heating"))])
+def test_the_fit_jacobian_of_sensitivities_equals_central_differences(table7, spec) -> None:
+    """The weighted residuals' Jacobian from the kernel's sensitivities against central
+    differences of the residuals (step 1e-5 of each value), on SYNTHETIC data with AR(1)
+    noise (the whitening acts on the columns too) and a floor; with self_heating each curve
+    heats by its own fraction. Measured: 2e-9 to 2e-6 of each column's largest value, and
+    5e-5 for the heating's rate_th and 1e-5 for its beta, both on the heated 35 °C curve,
+    which starts 0.15 K above theta_trans, where the thermal factor's slope in T is
+    unbounded (m = 0.48 < 1)."""
+    curves = synthesize(table7.with_extension("rate_dependent_modulus", k_E=0.03),
+                        CONDITION_SETS["diagnose"], noise=0.01, seed=5,
+                        noise_floor_MPa=0.05, noise_correlation=0.5, noise_process="ar1")
+    model = PointModel(curves)
+    which = range(len(curves))
+    x = spec.start(table7)
+    residuals, jac = model.with_jacobian(spec, table7, x, which, spec.bounds(table7))
+    plain = model.weighted_residuals(spec.material(table7, x), which, spec.heating(x))
+    assert np.array_equal(residuals, plain)
+    assert model.fallback_runs == 0
+    for j in range(x.size):
+        h = 1e-5 * max(1.0, abs(x[j]))
+        moved = [x + s * h * np.eye(x.size)[j] for s in (1, -1)]
+        up, down = (model.weighted_residuals(spec.material(table7, v), which,
+                                             spec.heating(v)) for v in moved)
+        fd = (up - down) / (2 * h)
+        assert np.abs(jac[:, j] - fd).max() <= 1e-4 * np.abs(fd).max(), spec.keys()[j]
+
+
+def test_the_fit_lands_where_forward_differences_land(table7) -> None:
+    """The baseline fit on SYNTHETIC 1 % data with the sensitivities' Jacobian and with
+    forward differences (sensitivities=False), both to tol 1e-10: the same values
+    to 1e-6 and chi-square to 1e-9, in a seventh of the curve runs (measured: 150 against
+    1050; a Jacobian by differences runs every curve once per value, six here)."""
+    curves = synthesize(table7, CONDITION_SETS["diagnose"], noise=0.01, seed=1)
+    sens, fd = PointModel(curves), PointModel(curves, sensitivities=False)
+    a = sens.fit(ModelSpec(), params.load("table3"), tol=1e-10)
+    b = fd.fit(ModelSpec(), params.load("table3"), tol=1e-10)
+    for key, value in b.values.items():
+        assert a.values[key] == pytest.approx(value, rel=1e-6), key
+    assert a.chi2 == pytest.approx(b.chi2, rel=1e-9)
+    assert sens.evaluations * 6 < fd.evaluations
+
+
 def test_folds_hold_each_condition_out_once_with_its_replicates(table7) -> None:
     curves = synthesize(table7, CONDITION_SETS["diagnose"], noise=0.01, seed=1)
     curves = curves + synthesize(table7, CONDITION_SETS["diagnose"][:2], noise=0.01, seed=2)

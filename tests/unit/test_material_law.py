@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from material import eos, layout, thermal
-from material.elasticity import moduli, youngs_modulus
+from material.elasticity import MODULUS_SLOTS, moduli, youngs_modulus
 from material.johnson_cook import flow_stress
 from material.params import Material
 
@@ -140,3 +140,14 @@ def test_packed_layout_carries_the_dataclass_values(table7: Material) -> None:
     assert p[layout.EOS_C0] == 703.4755
     assert p[layout.N_E_POINTS] == 3
     assert np.all(np.isfinite(p))
+
+
+def test_moduli_read_only_their_slots(table7: Material) -> None:
+    """elasticity.MODULUS_SLOTS: the material point's sensitivities skip ``moduli`` along a
+    direction that moves none of them, so a slot it reads must be listed."""
+    p = table7.with_extension("rate_dependent_modulus", k_E=0.03).packed()
+    for r in set(range(p.size)) - set(MODULUS_SLOTS):
+        moved = p.copy()
+        moved[r] = p[r] * 1.01 + 0.5
+        for T, rate in ((296.15, 1.0), (330.0, 0.001)):
+            assert moduli(moved, T, rate) == moduli(p, T, rate), r

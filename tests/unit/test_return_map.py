@@ -261,3 +261,141 @@ def test_numba_and_pure_python_agree() -> None:
     for key in jit:
         # Same operations in the same order; only fused-multiply/libm differences remain.
         np.testing.assert_allclose(jit[key], py[key], rtol=1e-12, atol=1e-9)
+
+
+# ------------------------------------------------------------ sensitivities of the driver
+
+# Every value a diagnosis fits: Johnson–Cook's, each candidate's free coefficients, and the
+# inelastic heat fraction (the self_heating candidate's), with their units in the keys.
+_SENSITIVITY_SET = {"rate_dependent_modulus": {"k_E": 0.03},
+                    "continuous_transition": {"depth": 0.2, "T_mid_K": 305.0},
+                    "nonlinear_rate_sensitivity": {"C2": 0.1, "rate2_per_s": 1.0},
+                    "yield_peak": {"peak": 0.25, "eps_soft": 0.03},
+                    "temperature_dependent_hardening": {"k_B": 0.01, "T_ref_K": 300.0}}
+
+
+def _moved(mat: Material, key: str, value: float) -> Material:
+    """mat with one value replaced: a Johnson–Cook key, ``beta``, or ``extension.coef``."""
+    from dataclasses import replace
+
+    from material.params import with_jc_values
+    if key == "beta":
+        return replace(mat, thermal=replace(mat.thermal, beta=value))
+    if "." in key:
+        ext, coef = key.split(".")
+        return mat.with_extension(ext, **{coef: value})
+    return with_jc_values(mat, {key: value})
+
+
+def _values(mat: Material) -> dict[str, float]:
+    from calibration.fitting import JC_FREE
+    from material.params import jc_values
+    out = {k: v for k, v in jc_values(mat).items() if k in JC_FREE}
+    out["beta"] = mat.thermal.beta
+    out |= {f"{e}.{c}": v for e, coefs in mat.extensions.items() for c, v in coefs.items()}
+    return out
+
+
+def _directions(mat: Material, keys, step=1e-7):
+    x = _values(mat)
+    steps = np.array([step * max(1.0, abs(x[k])) for k in keys])
+    p0 = mat.packed()
+    return np.array([(_moved(mat, k, x[k] + h).packed() - p0) / h
+                     for k, h in zip(keys, steps, strict=True)]), steps
+
+
+@pytest.mark.parametrize(("thermal", "T", "rate", "path"), [
+    ("isothermal", 296.15, 0.01, "pull"), ("isothermal", 313.15, 20.0, "pull"),
+    ("adiabatic", 296.15, 0.01, "pull"), ("isothermal", 296.15, 1.0, "unload")])
+def test_sensitivities_equal_central_differences_of_the_curve(table7, thermal, T, rate,
+                                                              path) -> None:
+    """d stress / d value along the whole path for every value a diagnosis fits, against
+    central differences of whole curves (step 1e-5 of each value). Unloading turns the
+    deviator's sign; 40 °C is above theta_trans (m and theta_trans act); the adiabatic pull
+    moves the temperature (beta acts). Measured: 1e-9 to 6e-6 of each column's largest
+    value, the largest T_mid_K's (the kernel's forward step in it, 3e-5 K, against the
+    transition's 5 K width). Left out, the heating's dependence on beta or the modulus
+    change in the lateral condition fails this (checked)."""
+    mat = table7
+    for ext, coefs in _SENSITIVITY_SET.items():
+        mat = mat.with_extension(ext, **coefs)
+    strain = strain_path(0.6, 300, unload_to=0.3 if path == "unload" else None)
+    keys = list(_values(mat))
+    directions, steps = _directions(mat, keys)
+    curve = uniaxial_curve(mat, T, rate, strain, thermal, directions=directions,
+                           steps=steps)
+    plain = uniaxial_curve(mat, T, rate, strain, thermal)
+    assert np.array_equal(curve.stress_Pa, plain.stress_Pa)  # the path is the same, bit for bit
+    x = _values(mat)
+    idle = []  # values the curve does not depend on
+    for j, key in enumerate(keys):
+        h = 1e-5 * max(1.0, abs(x[key]))
+        up = uniaxial_curve(_moved(mat, key, x[key] + h), T, rate, strain, thermal).stress_Pa
+        down = uniaxial_curve(_moved(mat, key, x[key] - h), T, rate, strain, thermal).stress_Pa
+        fd = (up - down) / (2 * h)
+        scale = np.abs(fd).max()
+        if scale == 0.0:
+            idle.append(key)
+            assert np.all(curve.stress_sensitivity_Pa[:, j] == 0.0), key
+            continue
+        assert np.abs(curve.stress_sensitivity_Pa[:, j] - fd).max() <= 2e-5 * scale, key
+    # below theta_trans (308 K) m and theta_trans do not act; without heating beta does not
+    expected = {"m", "theta_trans_K"} if T < 308.0 else set()
+    assert set(idle) == expected | ({"beta"} if thermal == "isothermal" else set())
+
+
+def test_sensitivities_under_a_measured_temperature(table7) -> None:
+    """thermal="prescribed" (a curve with its temperature logged, 40 to 62 °C over the
+    pull, above theta_trans, where m and theta_trans act): T is data, so only the values
+    move the stress. Against central differences as above; measured 1e-9 to 6e-6 of each
+    column (T_mid_K the largest, as above)."""
+    mat = table7.with_extension("continuous_transition", depth=0.2, T_mid_K=305.0)
+    strain = strain_path(0.6, 300)
+    history = (strain, np.linspace(313.15, 335.15, strain.size))
+    keys = list(_values(mat))
+    directions, steps = _directions(mat, keys)
+    curve = uniaxial_curve(mat, 313.15, 0.1, strain, "prescribed", history,
+                           directions=directions, steps=steps)
+    x = _values(mat)
+    for j, key in enumerate(keys):
+        h = 1e-5 * max(1.0, abs(x[key]))
+        up, down = (uniaxial_curve(_moved(mat, key, x[key] + sign * h), 313.15, 0.1, strain,
+                                   "prescribed", history).stress_Pa for sign in (1, -1))
+        fd = (up - down) / (2 * h)
+        scale = np.abs(fd).max()
+        assert (scale == 0.0) == (key == "beta"), key
+        assert np.abs(curve.stress_sensitivity_Pa[:, j] - fd).max() <= 2e-5 * scale, key
+
+
+def test_sensitivities_stop_where_the_path_alternates_across_the_rate_kink(table7) -> None:
+    """At 60 °C and 0.01 1/s the plastic rate of Table 7 with a rate-dependent modulus
+    settles near eps0 and its steps alternate across the rate term's kink: central
+    differences of the curve there change by orders of magnitude with their step, so the
+    sensitivities stop (NaN from there on), and are finite and right before it."""
+    mat = table7.with_extension("rate_dependent_modulus", k_E=0.03)
+    strain = strain_path(1.0, 1000)
+    directions, steps = _directions(mat, ["A_MPa"])
+    curve = uniaxial_curve(mat, 333.15, 0.01, strain, directions=directions, steps=steps)
+    d = curve.stress_sensitivity_Pa[:, 0]
+    stop = int(np.argmax(np.isnan(d)))
+    assert 0 < stop < strain.size - 1 and np.all(np.isnan(d[stop:]))
+    x = table7.johnson_cook.A_Pa / 1e6
+    fd = {}
+    for h in (1e-4, 1e-6):
+        up = uniaxial_curve(_moved(mat, "A_MPa", x + h), 333.15, 0.01, strain).stress_Pa
+        down = uniaxial_curve(_moved(mat, "A_MPa", x - h), 333.15, 0.01, strain).stress_Pa
+        fd[h] = (up - down) / (2 * h)
+    before = slice(1, stop)
+    assert np.abs(d[before] - fd[1e-6][before]).max() <= 1e-5 * np.abs(fd[1e-6]).max()
+    after = slice(stop + 50, None)  # past it the differences disagree with themselves
+    assert np.abs(fd[1e-4][after] - fd[1e-6][after]).max() > np.abs(fd[1e-6][before]).max()
+
+
+def test_sensitivities_refuse_a_network(table7) -> None:
+    from material import params
+    net = params.load("table7_network")
+    directions = np.zeros((1, net.packed().size))
+    directions[0, 0] = 1e6
+    with pytest.raises(ValueError, match="network"):
+        uniaxial_curve(net, 296.15, 0.01, strain_path(0.5, 50), directions=directions,
+                       steps=np.array([1e-7]))
