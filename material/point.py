@@ -65,6 +65,7 @@ class PointCurve:
 _S_EE_AXIAL, _S_EE_LATERAL, _S_EPS_P, _S_T, _S_Q = range(5)
 _N_STATE = 5
 _FD_STEP = 1e-7  # relative step of the constitutive functions' differences in T
+_MODULUS_INDEX = np.array(MODULUS_SLOTS)  # the slots moduli() reads, as an index
 
 
 @njit(cache=True)
@@ -133,6 +134,7 @@ def _step_sensitivity(p, s, d11, dt, x, dg, T_new, adiabatic, directions, steps,
         A[2, i] = 1.0 if i == 2 else 0.0
         if adiabatic:
             A[2, i] -= 0.5 * heat * (3.0 * dGm * dg + (s[_S_Q] + q) * (i == 1))
+    tau0 = 2.0 * G * sgn * m + K * vol  # the axial Kirchhoff stress after the step
     ok = True
     for j in range(steps.size):
         h = steps[j]
@@ -168,7 +170,6 @@ def _step_sensitivity(p, s, d11, dt, x, dg, T_new, adiabatic, directions, steps,
         dm += dm_u[0] * dx + dm_u[1] * ddg
         dvol += 2.0 * dx
         dGm = G * (dlnG * m + dm)
-        tau0 = 2.0 * G * sgn * m + K * vol
         dtau0 = 2.0 * sgn * dGm + K * (dlnG * vol + dvol)
         d_s[_S_EE_AXIAL] = sgn * dm + dvol / 3.0
         d_s[_S_EE_LATERAL] = -0.5 * sgn * dm + dvol / 3.0
@@ -361,7 +362,7 @@ def uniaxial_curve(
                              f"steps, got {directions.shape}")
         if network.active(p):
             raise ValueError("directions: no sensitivities with a transient network")
-    on_moduli = np.any(directions[:, list(MODULUS_SLOTS)] != 0.0, axis=1)
+    on_moduli = np.any(directions[:, _MODULUS_INDEX] != 0.0, axis=1)
     stress, eps_p, T, dstress = _uniaxial_path(
         p, strain, dt, float(temperature_K), mode, hist_strain, hist_T, directions, steps,
         on_moduli
