@@ -21,13 +21,13 @@ least squares by a term of the size of (J_H - J_F)' r, which is at the noise lev
 model fits; recovery is measured on SYNTHETIC FE data (tests/test_fe_fit.py).
 
 The values returned are those of the iteration with the lowest FE error (noise-weighted).
-When an iteration raises the FE error by more than RISE_TOLERANCE, the next one goes
+When an iteration raises the FE error by more than WOBBLE_TOLERANCE, the next one goes
 halfway back towards the best values (at most MAX_HALVINGS times in a row; Anderson's
 history is dropped); the iteration
 stops when the values settle (every move below rtol, or below SE_FRACTION of its standard
 error: the defect correction wobbles at the noise level, and a move a quarter of the
-uncertainty does not change what the result says) or when the FE error has not improved for
-STALL_ITERATIONS + MAX_HALVINGS iterations (``stop`` says which).
+uncertainty does not change what the result says) or when the lowest FE error has fallen by
+less than WOBBLE_TOLERANCE over the last STALL_WINDOW iterations (``stop`` says which).
 
 Standard errors and the correlation matrix come from the corrected model's Jacobian (H with
 the final defect), in the sandwich form of stage 1.
@@ -54,12 +54,15 @@ from material.units import KELVIN, MPA
 
 FE_MODEL_VERSION = f"fe-{numba_cache.SOURCE_HASH}"  # any kernel edit: new cache keys
 SE_FRACTION = 0.25  # settled when every value moves less than this many standard errors
-STALL_ITERATIONS = 2  # stop when the FE error has not improved for this many iterations
 MAX_HALVINGS = 2  # steps back towards the best values when the FE error rises ...
-RISE_TOLERANCE = 0.05  # ... by more than this (relative chi-square): not for the wobble
+WOBBLE_TOLERANCE = 0.05  # ... by more than this (relative chi-square): not for the wobble
 # of FE runs at nearly equal values (+1.4 % on data/reference between Table 7 and a 0.1 %
 # move; a neck that develops differently at 40 °C gave +36 % once); the overshoot of the
-# theta_trans-m step there raised it by 17 %
+# theta_trans-m step there raised it by 17 %. A fall of the lowest FE error by less than this
+# over the stall window is the same wobble, not progress: on the joint fit from far
+# (tests/acceptance) the chi-square stays within 1.39-1.53 from iteration 9 on while B moves
+# 0.3-1.1 standard errors an iteration and never settles at a quarter of one
+STALL_WINDOW = 2 + MAX_HALVINGS  # iterations: two plain steps past the halvings
 
 
 def fe_forward(material: dict, condition: dict, options: dict) -> dict:
@@ -192,6 +195,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
     sigma = [noise_scale_MPa(c) for c in curves]
     history, fe_runs, converged, stalled = [], 0, False, False
     best = None  # (FE chi-square per point, iteration, x, FE on data, masks, defect)
+    lowest: list[float] = []  # the lowest FE chi-square up to each iteration
     halvings = 0
 
     def material_at(xv: np.ndarray) -> Material:
@@ -249,9 +253,10 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
         improved = best is None or fe_chi2 < best[0]
         if improved:
             best = (fe_chi2, k, x, on_data, masks, defect)
+        lowest.append(best[0])
         if converged or k == options.max_iterations:
             break
-        if fe_chi2 > (1 + RISE_TOLERANCE) * best[0] and halvings < MAX_HALVINGS:
+        if fe_chi2 > (1 + WOBBLE_TOLERANCE) * best[0] and halvings < MAX_HALVINGS:
             # The FE error rose: the corrected model's step was too long where the defect
             # itself moves with the values (theta_trans and m, whose thermal softening in the
             # hot neck the homogeneous bar does not see). Back off halfway towards the best
@@ -262,13 +267,15 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
             say(f"FE error rose: halfway back towards iteration {best[1]}")
             continue
         halvings = 0 if improved else halvings
-        if k - best[1] >= STALL_ITERATIONS + MAX_HALVINGS:
+        if stalled_at(lowest):
             # The fixed point of the defect correction is not exactly the FE least squares
             # (module docstring): where the bar's Jacobian differs much from the FE one (the
             # yield knee of the dog-bone, whose fillets yield later) the iterates can creep
-            # on while the FE error rises. The best FE iterate is the answer then.
+            # on while the FE error rises, or circle the fixed point at the wobble of the FE
+            # runs (the joint fit from far). The best FE iterate is the answer then.
             stalled = True
-            say(f"stopped: the FE error has not improved since iteration {best[1]}")
+            say(f"stopped: the lowest FE error fell by less than {WOBBLE_TOLERANCE:.0%} "
+                f"over {STALL_WINDOW} iterations (best: iteration {best[1]})")
             break
         sol = least_squares(corrected, x, bounds=(lo, hi), args=(defect, masks),
                             x_scale="jac", diff_step=1e-6, xtol=1e-8, ftol=1e-8, gtol=1e-8)
@@ -287,6 +294,13 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
     return FEFit(material, jc_values(material), dict(zip(names, map(float, se), strict=True)),
                  cov / np.outer(safe, safe), names, rmse, fe_runs, history,
                  stop != "max_iterations", [f for f, _ in on_data], masks, stop, best_k)
+
+
+def stalled_at(lowest: Sequence[float]) -> bool:
+    """The stall rule on the lowest FE chi-square up to each iteration so far: it fell by
+    less than WOBBLE_TOLERANCE over the last STALL_WINDOW iterations."""
+    k = len(lowest) - 1
+    return k >= STALL_WINDOW and lowest[k] > (1 - WOBBLE_TOLERANCE) * lowest[k - STALL_WINDOW]
 
 
 class Anderson:

@@ -32,8 +32,9 @@ REFERENCE = REFERENCE_DATA
 # The stage-2 steps settle at moves of 0.5 % and 0.25 K (defaults 0.1 %, 0.05 K): six times
 # inside the 3 % and 2 K asserted, and three FE iterations fewer per step in CI.
 CI_OPTIONS = FEFitOptions(mesh="coarse", rtol=5e-3, theta_tol_K=0.25)
-# The joint fit settles at the defaults: from its far start, moves of 0.5 % stop it 0.7 % short
-# of its fixed point in m (m -3.14 % at iteration 11, against -2.47 % settled at 0.1 %).
+# The joint fit at the defaults, as the joint command runs it: from its far start B and n move
+# 1.0-4.2 times their tolerance (a quarter of their standard errors, above 0.5 %) an iteration
+# from iteration 9 on, so the fit stops by the stall rule at either rtol.
 JOINT_OPTIONS = FEFitOptions(mesh="coarse", max_iterations=JOINT_MAX_ITERATIONS)
 TABLE7 = params.load("table7")
 # the stage-1 set's E(T), nu, theta_melt and eps0, with Johnson–Cook values far from Table 7's
@@ -85,10 +86,12 @@ def test_joint_fit_from_far_in_every_value_recovers_table7_on_fe_data(tmp_path) 
     10 mm/min, every one cut at strain 0.8 (past it the 40 °C neck collapses thermally,
     stage2.THERMAL_STEP_MAX_STRAIN), from a start off Table 7 in every value (draw 12:
     A +13.6 %, B -17 %, n +14.6 %, C +23.4 %, m -12.3 %, theta_trans -7.6 K), with the joint
-    command's 16 iterations (a stage-2 step has 8): measured A -0.72 %, B -2.13 %, n -2.21 %,
-    C +0.13 %, m -2.47 %, theta_trans +0.46 K, settled at iteration 13, 56 FE runs, 340 s. From
-    Table 3 the same fit lands at m -2.27 % (docs/validation.md): the 3 % margin on m is
-    thin on these data, so the fit settles at the default 0.1 % (JOINT_OPTIONS). Four curves,
+    command's 16 iterations (a stage-2 step has 8): measured A -0.76 %, B -2.20 %, n -2.25 %,
+    C +0.26 %, m -2.11 %, theta_trans +0.40 K, stalled at iteration 14 (the FE chi-square
+    within 1.39-1.53 per point from iteration 9 on, B and n never settling to a quarter of
+    their standard errors), 60 FE runs, 293 s. The 3 % margin on m is thin on these data:
+    iterations 10-12 have m at -3.1, -3.0 and -3.9 %, and the lowest FE error picks
+    iteration 14's -2.11 %. Four curves,
     not five: each iteration's FE runs then fill two rounds of the two workers, not three. No
     standard-error check here: the coarse mesh's bias against the default-mesh data is not in
     them (A, m and theta_trans came out 3.5-3.9 SE off); tests/integration/test_fe_fit.py

@@ -8,7 +8,17 @@ import pytest
 
 from calibration.data.conditions import CONDITION_SETS, crosshead
 from calibration.data.tensile import TensileCurve
-from calibration.fe_fit import Anderson, BarPath, FEFitOptions, curve_task, fe_forward, fit_fe
+from calibration.fe_fit import (
+    STALL_WINDOW,
+    WOBBLE_TOLERANCE,
+    Anderson,
+    BarPath,
+    FEFitOptions,
+    curve_task,
+    fe_forward,
+    fit_fe,
+    stalled_at,
+)
 from calibration.synth import synthesize, write_synthetic
 from ionoheal.paper import REFERENCE_DATA
 from material.point import uniaxial_curve
@@ -54,6 +64,59 @@ def test_fe_fit_returns_the_iterate_with_the_lowest_fe_error(table7) -> None:
     assert fit.values["n"] == fit.iterations[fit.best_iteration]["values"]["n"]
     assert fit.stop in ("converged", "stalled") and fit.converged
     assert fit.values["n"] == pytest.approx(2.0875, rel=0.03)
+
+
+# The FE chi-square per point of the joint fit from far on FE data (tests/acceptance), its
+# iterations 0-16 (the 16 of the joint mode) with no stall rule: from iteration 9 on it wobbles
+# within 1.39-1.53 and still falls a little now and then (13, 14)
+JOINT_FROM_FAR_CHI2 = (545.77, 117.02, 54.719, 48.689, 8.3324, 2.5998, 3.4923, 1.6846, 1.6201,
+                       1.4967, 1.4670, 1.4618, 1.5269, 1.3963, 1.3939, 1.4225, 1.4179)
+
+
+def _lowest(chi2):
+    return list(np.minimum.accumulate(chi2))
+
+
+def test_stall_rule_stops_where_the_lowest_fe_error_only_wobbles() -> None:
+    lowest = _lowest(JOINT_FROM_FAR_CHI2)
+    stops = [k for k in range(len(lowest)) if stalled_at(lowest[:k + 1])]
+    assert stops[0] == 14  # 1.3939 against 1.4670 at iteration 10: 4.98 %, inside 5 %
+    # "no lower FE error for STALL_WINDOW iterations" would not stop: it fell at 13 and 14
+    assert int(np.argmin(JOINT_FROM_FAR_CHI2)) == 14
+    # steady progress of 6 % an iteration never stalls; a flat error stalls after the window
+    steady = _lowest(10.0 * (1 - 1.2 * WOBBLE_TOLERANCE) ** np.arange(12))
+    assert not any(stalled_at(steady[:k + 1]) for k in range(12))
+    flat = [2.0] * 8
+    assert [k for k in range(8) if stalled_at(flat[:k + 1])][0] == STALL_WINDOW
+
+
+class _WobblyFE(StandInFE):
+    """The stand-in with a run-to-run wobble: the engineering stress scaled by 1 + 1 % of a
+    sine of the values, as FE runs at nearly equal values differ (necks, step sizes)."""
+
+    @staticmethod
+    def run(material: dict, condition: dict, options: dict) -> dict:
+        res = StandInFE.run(material, condition, options)
+        phase = 1e4 * sum(float(v) for v in material["johnson_cook"].values())
+        res["stress_eng_MPa"] = res["stress_eng_MPa"] * (1 + 0.01 * np.sin(phase))
+        return res
+
+
+def test_fe_fit_on_a_wobbling_model_stops_stalled_at_its_best_iterate(table7) -> None:
+    """SYNTHETIC stand-in curves (23 °C, 10 and 500 mm/min, to 60 %, 1 % noise), fitted with a
+    model whose runs wobble by 1 %: the values cannot settle to a quarter of their standard
+    errors; the fit stops stalled and returns the iterate with the lowest FE error."""
+    conditions = [crosshead(23, 10, 0.6), crosshead(23, 500, 0.6)]
+    curves = synthesize(table7, conditions, "adiabatic", 0.01, 3, n_points=120, model="fe",
+                        runner=StandInFE())
+    fit = fit_fe(curves, table7, _WobblyFE(), FEFitOptions(free=("A_MPa", "B_MPa", "n", "C"),
+                                                           max_iterations=16),
+                 start={"A_MPa": 15.0, "B_MPa": 60.0, "n": 2.9, "C": 0.2})
+    chi2 = [h["fe_chi2_per_point"] for h in fit.iterations]
+    assert fit.stop == "stalled" and len(chi2) - 1 < 16
+    assert stalled_at(_lowest(chi2)) and not stalled_at(_lowest(chi2[:-1]))
+    assert fit.best_iteration == int(np.argmin(chi2))
+    assert fit.values["B_MPa"] == fit.iterations[fit.best_iteration]["values"]["B_MPa"]
 
 
 def test_homogeneous_bar_is_the_point_curve_at_the_crosshead_rate(table7) -> None:
