@@ -1,8 +1,11 @@
 """``ionoheal paper`` end to end on tiny settings: every step with the real FE model, SPH and
-Dask (five reference curves cut at 30 % strain, two impacts to 4 us with each plate model,
-coarse Taylor bars), every section present, every number of the report traced to the run's
-records, the records against the files the steps wrote, the report in a browser, and a
-resume that recomputes nothing. About 3 minutes on two cores."""
+Dask (five reference curves cut at 30 % strain, at most two FE iterations a stage-2 step,
+two impacts to 4 us with each plate model, coarse Taylor bars), every section present, every
+number of the report traced to the run's records, the records against the files the steps
+wrote, the report in a browser, and a resume that recomputes nothing. The chain is under test
+here, not the calibration (test_calibration_on_fe_data.py): two iterations a step run 18 FE
+runs where the default 8 ran 39: the fixture takes 127 s on two cores, and the command on
+the same settings with 8 took 172 s."""
 
 from __future__ import annotations
 
@@ -26,6 +29,7 @@ points = 200
 curves = {curves}
 mesh = "coarse"
 max_strain = 0.3
+fe_iterations = 2
 [impact]
 spacing_mm = 0.75
 end_us = 4.0
