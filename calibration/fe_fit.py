@@ -195,7 +195,6 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
     sigma = [noise_scale_MPa(c) for c in curves]
     history, fe_runs, converged, stalled = [], 0, False, False
     best = None  # (FE chi-square per point, iteration, x, FE on data, masks, defect)
-    lowest: list[float] = []  # the lowest FE chi-square up to each iteration
     halvings = 0
 
     def material_at(xv: np.ndarray) -> Material:
@@ -253,7 +252,6 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
         improved = best is None or fe_chi2 < best[0]
         if improved:
             best = (fe_chi2, k, x, on_data, masks, defect)
-        lowest.append(best[0])
         if converged or k == options.max_iterations:
             break
         if fe_chi2 > (1 + WOBBLE_TOLERANCE) * best[0] and halvings < MAX_HALVINGS:
@@ -267,7 +265,7 @@ def fit_fe(curves: Sequence[TensileCurve], base: Material,
             say(f"FE error rose: halfway back towards iteration {best[1]}")
             continue
         halvings = 0 if improved else halvings
-        if stalled_at(lowest):
+        if stalled_at(np.minimum.accumulate([h["fe_chi2_per_point"] for h in history])):
             # The fixed point of the defect correction is not exactly the FE least squares
             # (module docstring): where the bar's Jacobian differs much from the FE one (the
             # yield knee of the dog-bone, whose fillets yield later) the iterates can creep
