@@ -59,9 +59,9 @@ WOBBLE_TOLERANCE = 0.05  # ... by more than this (relative chi-square): not for 
 # of FE runs at nearly equal values (+1.4 % on data/reference between Table 7 and a 0.1 %
 # move; a neck that develops differently at 40 °C gave +36 % once); the overshoot of the
 # theta_trans-m step there raised it by 17 %. A fall of the lowest FE error by less than this
-# over the stall window is the same wobble, not progress: on the joint fit from far
-# (tests/acceptance) the chi-square stays within 1.39-1.53 from iteration 9 on while B moves
-# 0.3-1.1 standard errors an iteration and never settles at a quarter of one
+# over the stall window is the same wobble, not progress: a fit whose chi-square wobbles
+# within 10 % while its values move more than a quarter of a standard error an iteration
+# would otherwise run to max_iterations (tests/integration/test_fe_fit.py)
 STALL_WINDOW = 2 + MAX_HALVINGS  # iterations: two plain steps past the halvings
 
 
@@ -78,7 +78,8 @@ def fe_forward(material: dict, condition: dict, options: dict) -> dict:
         condition["temperature_C"], condition["crosshead_mm_per_min"],
         condition["max_strain"], condition.get("thermal", "adiabatic"),
         None if history is None else (tuple(history[0]), tuple(history[1]))),
-        TensileOptions(mesh=options.get("mesh", "coarse")))
+        TensileOptions(mesh=options.get("mesh", "coarse"),
+                       specimen=options.get("specimen", "dogbone")))
     return {"strain_eng": res.strain_eng, "stress_eng_MPa": res.stress_eng_Pa / MPA,
             "temperature_C": res.temperature_K - KELVIN, "completed": res.completed,
             "message": res.message, "steps": res.steps, "wall_s": res.wall_s}
@@ -86,17 +87,20 @@ def fe_forward(material: dict, condition: dict, options: dict) -> dict:
 
 def fe_task(material: Material, temperature_C: float, crosshead_mm_per_min: float,
             max_strain: float, thermal: str, mesh: str,
-            temperature_history: tuple[list[float], list[float]] | None = None
-            ) -> ForwardTask:
+            temperature_history: tuple[list[float], list[float]] | None = None,
+            specimen: str = "dogbone") -> ForwardTask:
     """The ForwardTask of one :func:`fe_forward` run (cache key: the whole parameter set,
-    the condition, the mesh and the kernel sources). temperature_history: (engineering
-    strains, °C) for thermal = "prescribed"."""
+    the condition, the mesh, the specimen and the kernel sources). temperature_history:
+    (engineering strains, °C) for thermal = "prescribed"; specimen: "dogbone" (its symmetric
+    part) or "half_dogbone" (fem_tensile.TensileOptions)."""
     condition = {"temperature_C": temperature_C, "crosshead_mm_per_min": crosshead_mm_per_min,
                  "max_strain": max_strain, "thermal": thermal}
     if temperature_history is not None:
         condition["temperature_history"] = [list(map(float, a)) for a in temperature_history]
+    # the default specimen is left out of the options, so that its runs keep one cache key
+    options = {"mesh": mesh} if specimen == "dogbone" else {"mesh": mesh, "specimen": specimen}
     return ForwardTask("calibration.fe_fit:fe_forward", {
-        "material": to_dict(material), "condition": condition, "options": {"mesh": mesh}},
+        "material": to_dict(material), "condition": condition, "options": options},
         FE_MODEL_VERSION)
 
 

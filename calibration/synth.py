@@ -74,13 +74,13 @@ def add_noise(stress_MPa: np.ndarray, rng: np.random.Generator, noise: float,
 
 
 def _fe_results(material: Material, conditions: Sequence[Condition], thermal: str,
-                mesh: str, runner=None) -> list[dict]:
+                mesh: str, runner=None, specimen: str = "dogbone") -> list[dict]:
     """FE engineering curves of the conditions, on ``runner`` (a ForwardRunner: parallel,
     cached) or one after another here."""
     from calibration.fe_fit import fe_forward, fe_task  # noqa: PLC0415 (FE only when asked)
 
     tasks = [fe_task(material, c.temperature_C, c.speed_mm_per_min, c.max_strain, thermal,
-                     mesh) for c in conditions]
+                     mesh, specimen=specimen) for c in conditions]
     if runner is not None:
         return runner.map(tasks)
     return [fe_forward(**t.kwargs) for t in tasks]
@@ -116,10 +116,12 @@ def synthesize(
     noise_floor_MPa: float = 0.0,
     noise_correlation: float = 0.0,
     noise_process: str = "ar1",
+    specimen: str = "dogbone",
 ) -> list[TensileCurve]:
     """Curves for each condition, with noise: ``model="point"`` gives the material-point
     model's true curves (measure = true), ``model="fe"`` the FE dog-bone's engineering curves
-    (measure = engineering; on ``runner``, a ForwardRunner, when given). noise: the relative
+    (measure = engineering; on ``runner``, a ForwardRunner, when given; ``specimen``: its
+    symmetric part, or "half_dogbone", the whole half-width mesh). noise: the relative
     part; noise_floor_MPa, noise_correlation, noise_process: module docstring."""
     if isinstance(n_points, bool) or not isinstance(n_points, int | np.integer) or n_points < 1:
         raise InputError(f"--points: expected an integer >= 1, got {n_points}")
@@ -128,7 +130,8 @@ def synthesize(
         raise InputError(f"--model: expected 'point' or 'fe', got {model!r}")
     rng = np.random.default_rng(seed)
     curves = []
-    fe = _fe_results(material, conditions, thermal, mesh, runner) if model == "fe" else None
+    fe = (_fe_results(material, conditions, thermal, mesh, runner, specimen)
+          if model == "fe" else None)
     for k, cond in enumerate(conditions):
         if fe is not None:
             strain, stress, history = _resample(fe[k], cond, n_points, record_temperature)
@@ -176,11 +179,13 @@ def describe_noise(noise: float, floor_MPa: float = 0.0, correlation: float = 0.
 
 def describe(material: Material, thermal: str, noise: float, seed: int,
              model: str = "point", mesh: str = "default", noise_floor_MPa: float = 0.0,
-             noise_correlation: float = 0.0, noise_process: str = "ar1") -> str:
+             noise_correlation: float = 0.0, noise_process: str = "ar1",
+             specimen: str = "dogbone") -> str:
     ext = ";".join(f"{k}({','.join(f'{c}={v:g}' for c, v in v.items())})"
                    for k, v in material.extensions.items()) or "none"
     source = ("material-point model, data-format §2" if model == "point"
-              else f"FE half dog-bone model, mesh {mesh}")
+              else f"FE half dog-bone model, mesh {mesh}" if specimen == "half_dogbone"
+              else f"FE dog-bone model (its symmetric part), mesh {mesh}")
     return (f"SYNTHETIC data made by 'ionoheal synth' ({source}): params={material.name} "
             f"extensions={ext} thermal={thermal} "
             f"{describe_noise(noise, noise_floor_MPa, noise_correlation, noise_process)} "
@@ -193,7 +198,8 @@ def write_synthetic(out: Path, material: Material, conditions: Sequence[Conditio
     curves = synthesize(material, conditions, thermal, noise, seed, notes=notes, **kwargs)
     label = describe(material, thermal, noise, seed, kwargs.get("model", "point"),
                      kwargs.get("mesh", "default"), kwargs.get("noise_floor_MPa", 0.0),
-                     kwargs.get("noise_correlation", 0.0), kwargs.get("noise_process", "ar1"))
+                     kwargs.get("noise_correlation", 0.0), kwargs.get("noise_process", "ar1"),
+                     kwargs.get("specimen", "dogbone"))
     for line in notes:
         print(f"ionoheal synth: note: {line}")
     return write_tensile_dataset(out, curves, "\n".join([label, *notes]))

@@ -28,9 +28,9 @@ from material.fileio import InputError, atomic_write_text
 from material.params import Material
 
 FIGURE_SPEED_MM_PER_MIN = 10.0  # the paper's Fig. 6 compares the 10 mm/min curves
-# The joint fit moves all six values at once: from a start 10-30 % off in each it stops
-# (stalled, the FE error's wobble reached) at iteration 14 on four reference curves
-# (docs/calibration.md), past the 8 that a one- or two-value step of stage 2 is given.
+# The joint fit moves all six values at once: from a start 10-30 % off in each it settles
+# at iteration 13 on four reference curves (docs/calibration.md), past the 8 that a one- or
+# two-value step of stage 2 is given.
 JOINT_MAX_ITERATIONS = 16
 
 

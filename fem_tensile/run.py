@@ -18,7 +18,7 @@ import numpy as np
 
 from fem_tensile.discretization import discretize
 from fem_tensile.solver import ConvergenceError, LoadStepper, SolverOptions, StepRecord
-from fem_tensile.specimen import Specimen, dogbone, prismatic_bar
+from fem_tensile.specimen import Specimen, dogbone, mirror_to_whole, prismatic_bar
 from material.fileio import InputError
 from material.params import Material
 from material.units import ABSOLUTE_ZERO_C, KELVIN
@@ -54,7 +54,10 @@ class TensileCondition:
 
 @dataclass(frozen=True)
 class TensileOptions:
-    specimen: str = "dogbone"  # or "bar" (prismatic, for verification)
+    # "dogbone": its symmetric part (fem_tensile/specimen.py); "half_dogbone": the whole
+    # half-width mesh, the paper's model, two to four times slower, what the part is checked
+    # against; "bar": prismatic, for verification
+    specimen: str = "dogbone"
     mesh: str = "default"
     thickness_mm: float = 2.0
     solver: SolverOptions = field(default_factory=SolverOptions)
@@ -89,23 +92,29 @@ def _specimen(options: TensileOptions) -> Specimen:
         n = options.bar_elements
         return prismatic_bar(thickness_mm=options.thickness_mm, n_length=n[0], n_width=n[1],
                              n_thickness=n[2])
-    if options.specimen == "dogbone":
-        return dogbone(options.mesh, options.thickness_mm)
-    raise InputError(f"specimen: expected 'dogbone' or 'bar', got {options.specimen!r}")
+    if options.specimen in ("dogbone", "half_dogbone"):
+        return dogbone(options.mesh, options.thickness_mm,
+                       symmetric_part=options.specimen == "dogbone")
+    raise InputError(f"specimen: expected 'dogbone', 'half_dogbone' or 'bar', got "
+                     f"{options.specimen!r}")
 
 
 def _fields(spec: Specimen, rec: StepRecord):
-    import meshio  # noqa: PLC0415 - only needed when fields are asked for
+    """The whole specimen's fields at a step (the model mirrored through its symmetry
+    planes): displacement from the specimen's centre, which stays put, and per element."""
+    from skfem import MeshHex  # noqa: PLC0415 - only needed when fields are asked for
+    from skfem.io.meshio import to_meshio  # noqa: PLC0415 (skfem's node order -> VTK's)
 
-    mesh = spec.mesh
     u = rec.u.reshape(-1, 3)
-    dev_q = rec.state.q.mean(axis=1)
-    return meshio.Mesh(
-        points=mesh.p.T + u, cells=[("hexahedron", mesh.t.T)],
-        point_data={"displacement_m": u},
-        cell_data={"plastic_strain": [rec.state.eps_p.mean(axis=1)],
-                   "temperature_C": [rec.state.T.mean(axis=1) - KELVIN],
-                   "von_mises_kirchhoff_MPa": [dev_q / 1e6]})
+    points, cells, nodes, elems = mirror_to_whole(
+        spec, spec.mesh.p.T + u, {"displacement_m": u},
+        {"plastic_strain": rec.state.eps_p.mean(axis=1),
+         "temperature_C": rec.state.T.mean(axis=1) - KELVIN,
+         "von_mises_kirchhoff_MPa": rec.state.q.mean(axis=1) / 1e6})
+    whole = MeshHex(np.ascontiguousarray(points.T), np.ascontiguousarray(cells.T))
+    return to_meshio(whole, point_data=nodes,
+                     cell_data={key: [value] for key, value in elems.items()},
+                     encode_cell_data=False)
 
 
 def check_request(condition: TensileCondition, options: TensileOptions) -> None:
@@ -137,8 +146,8 @@ def run_tensile(material: Material, condition: TensileCondition,
         def history(strain: float) -> float:
             return float(np.interp(strain, h_strain, h_T)) + KELVIN
 
-    stepper = LoadStepper(disc, spec, material.packed(),
-                          condition.crosshead_mm_per_min * 1e-3 / 60.0, condition.thermal,
+    end_speed_m_per_s = spec.crosshead_share * condition.crosshead_mm_per_min * 1e-3 / 60.0
+    stepper = LoadStepper(disc, spec, material.packed(), end_speed_m_per_s, condition.thermal,
                           options.solver, history)
     # elements touching the centre plane, for the local axial stretch
     centre_nodes = np.unique(spec.centre_faces)
@@ -152,7 +161,7 @@ def run_tensile(material: Material, condition: TensileCondition,
     wanted = sorted(options.fields_at_strain)
 
     def on_step(rec: StepRecord) -> None:
-        strain = rec.delta_m / spec.gauge_length_m
+        strain = rec.delta_m / spec.travel_per_strain_m
         u = rec.u.reshape(-1, 3).T
         area = spec.centre_area(x0 + u)
         ue = disc.gather(rec.u)[centre_el]

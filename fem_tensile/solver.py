@@ -18,7 +18,7 @@ Inertia (``inertia=True``, the default): each step is a backward-Euler step in t
 M (u - u_n - dt v_n) / dt^2 + f_int(u) = 0 with the lumped mass M (rho0 times the element
 volume, an eighth to each node) and v = (u - u_n) / dt afterwards. Why: at 500 mm/s the
 thermally softening neck snaps back (the load falls faster than the rest of the specimen can
-unload elastically), so past ~155 % there is no quasi-static equilibrium near the last one
+unload elastically), so past ~150 % there is no quasi-static equilibrium near the last one
 and no step cutting finds one; the real specimen passes it dynamically. M / dt^2 grows as the
 step is cut, so a cut step always converges in the end. Backward Euler damps the elastic
 ringing that the snap starts (periods of 0.1-1 ms against load steps of ms to s), and where the
@@ -194,8 +194,8 @@ class LoadStepper:
                 f"pull (engineering strain reached 0)", 0.0)
         tried = 0
         delta, last_du, last_step = 0.0, np.zeros(disc.n_dofs), 0.0
-        target = max_strain * spec.gauge_length_m
-        step = opt.first_step_strain * spec.gauge_length_m
+        target = max_strain * spec.travel_per_strain_m
+        step = opt.first_step_strain * spec.travel_per_strain_m
         self.steps = self.newton_iterations = self.factorizations = cuts = 0
         calm = 0  # steps to hold the step size after a cut: re-growing at once fails again
         lu = None  # the factorized tangent the last converged step ended with
@@ -207,9 +207,9 @@ class LoadStepper:
             if tried > opt.max_steps:
                 raise ConvergenceError(
                     f"Newton did not converge to the end: {opt.max_steps} steps tried "
-                    f"(max_steps) by engineering strain {delta / spec.gauge_length_m:.4f}",
-                    delta / spec.gauge_length_m)
-            step = min(step, opt.max_step_strain * spec.gauge_length_m)
+                    f"(max_steps) by engineering strain {delta / spec.travel_per_strain_m:.4f}",
+                    delta / spec.travel_per_strain_m)
+            step = min(step, opt.max_step_strain * spec.travel_per_strain_m)
             if target - delta < 1.5 * step:
                 # the rest in one step or two equal ones, never a sliver: a tiny last step
                 # shifts the last stress point by up to 0.2 % (rate from a short increment)
@@ -231,8 +231,8 @@ class LoadStepper:
                 if cuts > opt.max_cuts:
                     raise ConvergenceError(
                         f"Newton did not converge after {opt.max_cuts} step cuts at engineering "
-                        f"strain {delta / spec.gauge_length_m:.4f} (step "
-                        f"{step / spec.gauge_length_m:.2e})", delta / spec.gauge_length_m)
+                        f"strain {delta / spec.travel_per_strain_m:.4f} (step "
+                        f"{step / spec.travel_per_strain_m:.2e})", delta / spec.travel_per_strain_m)
                 step *= 0.5
                 calm = opt.hold_after_cut
                 continue
@@ -281,7 +281,7 @@ class LoadStepper:
         # points failed, <= 12 % converged) and costs 6-40 evaluations to find that out; one
         # evaluation finds it here. Not below new_yield_min_step: a homogeneous bar yields all
         # its points at once at any step size.
-        if (step > opt.new_yield_min_step * spec.gauge_length_m
+        if (step > opt.new_yield_min_step * spec.travel_per_strain_m
                 and self._new_yield(ev, state) > opt.max_new_yield):
             return _YIELD_CORNER
         res_first = ev.res
@@ -342,7 +342,7 @@ class LoadStepper:
     def _step_temperature(self, u: np.ndarray, state: PointState) -> np.ndarray:
         if self.temperature_at is None:
             return state.T
-        strain = u[self.specimen.pulled_dofs[0]] / self.specimen.gauge_length_m
+        strain = u[self.specimen.pulled_dofs[0]] / self.specimen.travel_per_strain_m
         return np.full_like(state.T, self.temperature_at(strain))
 
     def _new_yield(self, ev: _Evaluation, state: PointState) -> float:

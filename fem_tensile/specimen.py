@@ -1,9 +1,17 @@
 """Specimens, their boundary conditions and what is measured on them.
 
-Dog-bone (paper §2.4, Fig. 1): half the width (y >= 0) with a symmetry plane at y = 0, the end
-face x = -L/2 clamped (all components fixed, as a grip), the end face x = +L/2 pulled at the
-crosshead speed (u_x = delta, u_y = u_z = 0). Engineering strain = delta / 22 mm (the grip
-separation of data-format §1), engineering stress = force / initial gauge section.
+Dog-bone (paper §2.4, Fig. 1): the mesh is the half width (y >= 0) with a symmetry plane at
+y = 0, one end clamped as a grip and the other pulled at the crosshead speed (u_x = delta,
+u_y = u_z = 0). Grips, pull, geometry and the width imperfection are also symmetric about the
+mid-length plane x = 0 (about the specimen's centre, which stays put while both ends move
+apart) and the mid-thickness plane z = t/2, so the model solves the part x >= 0, and
+z <= t/2 where the mesh has a node plane there (the coarse and fine meshes; the default
+mesh's three layers have none): symmetry planes u_x = 0 on x = 0 and u_z = 0 on z = t/2,
+the end x = +L/2 pulled by half the crosshead's travel. Against the whole half-width mesh
+it gives the same curve on the same load steps, to Newton's tolerance
+(tests/integration/test_fem_tensile.py), at a quarter (x and z cut) or a half (x cut) of
+the cost. Engineering strain = crosshead travel / 22 mm (the
+grip separation of data-formats.md §1), engineering stress = force / initial gauge section.
 
 Prismatic bar (for the verification tests): the same pull on a bar with no fillets, but with
 roller ends and symmetry planes y = 0 and z = 0, so that the deformation can stay homogeneous
@@ -29,11 +37,14 @@ class Specimen:
     mesh: MeshHex
     fixed_dofs: np.ndarray  # all Dirichlet dofs
     pulled_dofs: np.ndarray  # the subset moving with the crosshead (u_x = delta)
-    gauge_length_m: float  # engineering strain = delta / gauge_length
+    travel_per_strain_m: float  # engineering strain = delta / this (delta: the pulled end's)
     section_m2: float  # initial cross-section of the gauge, whole specimen [m2]
     symmetry_factor: float  # whole-specimen force = factor * model force
     centre_faces: np.ndarray  # (n, 4) node indices of the faces on x = 0 (the gauge centre)
     gauge_elements: np.ndarray  # elements of the narrow section (for the gauge temperature)
+    crosshead_share: float = 1.0  # the pulled end's speed over the crosshead's
+    # planes (axis, coordinate [m]) the model is mirrored through to the whole specimen
+    mirror_planes: tuple[tuple[int, float], ...] = ()
 
     def centre_area(self, x: np.ndarray) -> float:
         """Current area of the model's x = 0 section [m2], projected on the y-z plane."""
@@ -62,9 +73,32 @@ def _centre_faces(mesh: MeshHex) -> np.ndarray:
     return np.array(out)
 
 
+def _mirror_symmetric(p: np.ndarray, axis: int, plane: float) -> bool:
+    """Whether the node cloud p (3, n) maps onto itself reflected through the plane."""
+    scale = np.ptp(p, axis=1).max()
+    q = p.copy()
+    q[axis] = 2.0 * plane - q[axis]
+    key = np.round(p.T / (1e-9 * scale)).astype(np.int64)
+    key_q = np.round(q.T / (1e-9 * scale)).astype(np.int64)
+    return bool(np.array_equal(np.unique(key, axis=0), np.unique(key_q, axis=0)))
+
+
+def _keep_elements(mesh: MeshHex, keep: np.ndarray) -> tuple[MeshHex, np.ndarray]:
+    """The mesh of the kept elements, its nodes renumbered in their old order; and the old
+    node index -> new (-1 for the dropped ones)."""
+    t = mesh.t[:, keep]
+    used = np.unique(t)
+    index = np.full(mesh.p.shape[1], -1)
+    index[used] = np.arange(used.size)
+    return (MeshHex(np.ascontiguousarray(mesh.p[:, used]), np.ascontiguousarray(index[t])),
+            index)
+
+
 def dogbone(level: str = "default", thickness_mm: float = 2.0,
-            imperfection: float = 2e-3) -> Specimen:
-    """The half dog-bone with a smooth width imperfection in the gauge.
+            imperfection: float = 2e-3, symmetric_part: bool = True) -> Specimen:
+    """The dog-bone's symmetric part (module docstring), with a smooth width imperfection in
+    the gauge; symmetric_part=False: the whole half-width mesh, one end clamped and the
+    other pulled by the crosshead's whole travel (what the part is checked against).
 
     A perfect specimen reaches its load maximum as a bifurcation: Newton must pick the necked
     branch by itself and needs steps 100x smaller there. A width reduction of `imperfection`
@@ -78,17 +112,46 @@ def dogbone(level: str = "default", thickness_mm: float = 2.0,
     shape = np.where(np.abs(x) < half_gauge, np.cos(0.5 * np.pi * x / half_gauge) ** 2, 0.0)
     p = mesh.p.copy()
     p[1] *= 1.0 - imperfection * shape
-    mesh = MeshHex(p, mesh.t, _boundaries=mesh.boundaries, _subdomains=mesh.subdomains)
     b = mesh.boundaries
-    clamped = np.unique(mesh.facets[:, b["clamped"]])
-    pulled = np.unique(mesh.facets[:, b["pulled"]])
-    symmetry = np.unique(mesh.facets[:, b["symmetry"]])
-    fixed = np.unique(np.concatenate([_dofs(clamped, (0, 1, 2)), _dofs(pulled, (0, 1, 2)),
-                                      _dofs(symmetry, (1,))]))
-    centres = mesh.p[:, mesh.t].mean(axis=1)
-    gauge = np.flatnonzero(np.abs(centres[0]) <= 0.5 * geom.narrow_length * MM)
-    return Specimen(mesh, fixed, _dofs(pulled, (0,)), GRIP_DISTANCE_M,
-                    geom.narrow_width * MM * thickness_mm * MM, 2.0, _centre_faces(mesh), gauge)
+    pulled_old = np.unique(mesh.facets[:, b["pulled"]])
+    y_sym_old = np.unique(mesh.facets[:, b["symmetry"]])
+    section = geom.narrow_width * MM * thickness_mm * MM
+    if not symmetric_part:
+        whole = MeshHex(p, mesh.t)
+        clamped = np.unique(mesh.facets[:, b["clamped"]])
+        fixed = np.unique(np.concatenate([_dofs(clamped, (0, 1, 2)),
+                                          _dofs(pulled_old, (0, 1, 2)), _dofs(y_sym_old, (1,))]))
+        centres = p[:, mesh.t].mean(axis=1)
+        gauge = np.flatnonzero(np.abs(centres[0]) <= half_gauge)
+        return Specimen(whole, fixed, _dofs(pulled_old, (0,)), GRIP_DISTANCE_M, section, 2.0,
+                        _centre_faces(whole), gauge, 1.0, ((1, 0.0),))
+    mid_z = 0.5 * thickness_mm * MM
+    if not _mirror_symmetric(p, 0, 0.0):
+        raise ValueError(f"the {level} dog-bone mesh is not mirror symmetric about x = 0")
+    cut_z = (bool(np.isclose(p[2], mid_z, rtol=0.0, atol=1e-9).any())
+             and _mirror_symmetric(p, 2, mid_z))
+    centres = p[:, mesh.t].mean(axis=1)
+    keep = centres[0] > 0.0
+    if cut_z:
+        keep &= centres[2] < mid_z
+    part, index = _keep_elements(MeshHex(p, mesh.t), keep)
+    pulled, y_sym = index[pulled_old], index[y_sym_old]
+    pulled, y_sym = pulled[pulled >= 0], y_sym[y_sym >= 0]  # -1: a node of the cut-off part
+    def on(axis: int, value: float) -> np.ndarray:
+        return np.flatnonzero(np.isclose(part.p[axis], value, rtol=0.0, atol=1e-9))
+
+    constrained = [_dofs(pulled, (0, 1, 2)), _dofs(y_sym, (1,)), _dofs(on(0, 0.0), (0,))]
+    planes = [(0, 0.0)]
+    if cut_z:
+        constrained.append(_dofs(on(2, mid_z), (2,)))
+        planes.append((2, mid_z))
+    planes.append((1, 0.0))  # the mesh's own cut: the fields show the whole width too
+    cx = part.p[:, part.t].mean(axis=1)[0]
+    gauge = np.flatnonzero(np.abs(cx) <= half_gauge)
+    share = 0.5  # each end moves half the crosshead's travel away from the fixed centre
+    return Specimen(part, np.unique(np.concatenate(constrained)), _dofs(pulled, (0,)),
+                    share * GRIP_DISTANCE_M, section, 4.0 if cut_z else 2.0,
+                    _centre_faces(part), gauge, share, tuple(planes))
 
 
 def prismatic_bar(length_mm: float = 22.0, width_mm: float = 4.8, thickness_mm: float = 2.0,
@@ -107,4 +170,35 @@ def prismatic_bar(length_mm: float = 22.0, width_mm: float = 4.8, thickness_mm: 
         _dofs(np.flatnonzero(np.isclose(z, 0.0)), (2,))]))
     return Specimen(mesh, fixed, _dofs(right, (0,)), length_mm * MM,
                     width_mm * thickness_mm * MM * MM, 4.0, _centre_faces(mesh),
-                    np.arange(mesh.t.shape[1]))
+                    np.arange(mesh.t.shape[1]), 1.0, ((1, 0.0), (2, 0.0)))
+
+
+def mirror_to_whole(spec: Specimen, x: np.ndarray, node_values: dict[str, np.ndarray],
+                    cell_values: dict[str, np.ndarray]
+                    ) -> tuple[np.ndarray, np.ndarray, dict, dict]:
+    """The model's fields reflected through its symmetry planes onto the whole specimen:
+    points x (n, 3) [m], cells (m, 8), the node and cell values. Vectors among the node
+    values (shape (n, 3)) change the sign of their component normal to each plane; nodes on
+    a plane are shared, and a reflected hexahedron's nodes are renumbered as if its first
+    local coordinate ran the other way, so that it keeps the sense (the sign of the Jacobian)
+    of the element it mirrors."""
+    points, cells = x.copy(), spec.mesh.t.T.copy()
+    nodes, elems = dict(node_values), dict(cell_values)
+    # skfem's local nodes (0,0,0), (0,0,1), (0,1,0), (1,0,0), (0,1,1), (1,0,1), (1,1,0),
+    # (1,1,1) with the first coordinate reversed: a reflection reverses the element's sense
+    swap = np.array([3, 5, 6, 0, 7, 1, 2, 4])
+    for axis, plane in spec.mirror_planes:
+        on_plane = np.isclose(points[:, axis], plane, rtol=0.0, atol=1e-9)
+        index = np.arange(len(points))
+        index[~on_plane] = len(points) + np.arange(np.count_nonzero(~on_plane))
+        reflected = points[~on_plane].copy()
+        reflected[:, axis] = 2.0 * plane - reflected[:, axis]
+        points = np.concatenate([points, reflected])
+        for key, value in nodes.items():
+            extra = value[~on_plane].copy()
+            if value.ndim == 2 and value.shape[1] == 3:
+                extra[:, axis] *= -1.0
+            nodes[key] = np.concatenate([value, extra])
+        cells = np.concatenate([cells, index[cells][:, swap]])
+        elems = {key: np.concatenate([value, value]) for key, value in elems.items()}
+    return points, cells, nodes, elems

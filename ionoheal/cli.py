@@ -68,6 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="material point (true curves) or FE dog-bone (engineering curves)")
     p.add_argument("--mesh", choices=("coarse", "default", "fine"), default="default",
                    help="FE mesh, with --model fe")
+    p.add_argument("--specimen", choices=("dogbone", "half_dogbone"), default="dogbone",
+                   help="with --model fe: the dog-bone's symmetric part, or the whole "
+                   "half-width mesh (the paper's model; the same curves, 2-4x slower)")
     p.add_argument("--workers", type=int, default=None,
                    help="with --model fe: Dask LocalCluster workers for the FE runs (default "
                    "one per core; 0: one after another in this process)")

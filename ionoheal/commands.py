@@ -94,7 +94,7 @@ def cmd_synth(args: argparse.Namespace) -> None:
     if args.max_strain is not None:
         conditions = tuple(c.with_max_strain(args.max_strain) for c in conditions)
     kwargs = {"n_points": args.points, "record_temperature": args.record_temperature,
-              "model": args.model, "mesh": args.mesh,
+              "model": args.model, "mesh": args.mesh, "specimen": args.specimen,
               "noise_floor_MPa": args.noise_floor_mpa,
               "noise_correlation": args.noise_correlation, "noise_process": args.noise_process}
     if args.model == "fe":

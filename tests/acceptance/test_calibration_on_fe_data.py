@@ -32,9 +32,7 @@ REFERENCE = REFERENCE_DATA
 # The stage-2 steps settle at moves of 0.5 % and 0.25 K (defaults 0.1 %, 0.05 K): six times
 # inside the 3 % and 2 K asserted, and three FE iterations fewer per step in CI.
 CI_OPTIONS = FEFitOptions(mesh="coarse", rtol=5e-3, theta_tol_K=0.25)
-# The joint fit at the defaults, as the joint command runs it: from its far start B and n move
-# 1.0-4.2 times their tolerance (a quarter of their standard errors, above 0.5 %) an iteration
-# from iteration 9 on, so the fit stops by the stall rule at either rtol.
+# The joint fit at the defaults, as the joint command runs it.
 JOINT_OPTIONS = FEFitOptions(mesh="coarse", max_iterations=JOINT_MAX_ITERATIONS)
 TABLE7 = params.load("table7")
 # the stage-1 set's E(T), nu, theta_melt and eps0, with Johnson–Cook values far from Table 7's
@@ -60,9 +58,10 @@ def test_stage2_from_far_in_every_value_recovers_a_and_c_on_fe_data(tmp_path) ->
     start off Table 7 in every value (tests/far_start.py, draw 11: A -10.6 %, B -13 %,
     n +28.6 %, C -11.4 %, m +12.6 %, theta_trans +7.8 K).
 
-    Measured: A -0.93 % and C +1.93 %, recovered (asserted: 3 %). Not recovered: B +3.2 %,
-    n -29.2 %, m +94.0 %, theta_trans -17.8 K. The paper's sequence tunes B and n on one
-    curve (23 °C, 500 mm/min), on which they are 98 % correlated: from a B 13 % low the fit
+    Measured: A -0.80 % and C +0.93 %, recovered (asserted: 3 %), 56 FE runs. Not
+    recovered: B +2.0 %, n -30.9 %, m +95.7 %, theta_trans -18.4 K. The paper's sequence
+    tunes B and n on one curve (23 °C, 500 mm/min), on which they are 98 % correlated:
+    from a B 13 % low the fit
     slides along that valley to another pair that fits the curve, and the theta_trans-m step,
     tuned on top of the wrong hardening, compensates it and does not converge. From Table 3,
     whose B is Table 7's, the same steps recover every value (docs/calibration.md), and so
@@ -86,16 +85,15 @@ def test_joint_fit_from_far_in_every_value_recovers_table7_on_fe_data(tmp_path) 
     10 mm/min, every one cut at strain 0.8 (past it the 40 °C neck collapses thermally,
     stage2.THERMAL_STEP_MAX_STRAIN), from a start off Table 7 in every value (draw 12:
     A +13.6 %, B -17 %, n +14.6 %, C +23.4 %, m -12.3 %, theta_trans -7.6 K), with the joint
-    command's 16 iterations (a stage-2 step has 8): measured A -0.76 %, B -2.20 %, n -2.25 %,
-    C +0.26 %, m -2.11 %, theta_trans +0.40 K, stalled at iteration 14 (the FE chi-square
-    within 1.39-1.53 per point from iteration 9 on, B and n never settling to a quarter of
-    their standard errors), 60 FE runs, 293 s. The 3 % margin on m is thin on these data:
-    iterations 10-12 have m at -3.1, -3.0 and -3.9 %, and the lowest FE error picks
-    iteration 14's -2.11 %. Four curves,
-    not five: each iteration's FE runs then fill two rounds of the two workers, not three. No
-    standard-error check here: the coarse mesh's bias against the default-mesh data is not in
-    them (A, m and theta_trans came out 3.5-3.9 SE off); tests/integration/test_fe_fit.py
-    checks the standard errors where model and data share the mesh."""
+    command's 16 iterations (a stage-2 step has 8): measured A -0.71 %, B -1.86 %, n -2.04 %,
+    C +0.13 %, m -2.25 %, theta_trans +0.43 K, settled at iteration 13 (every value moved
+    by less than 0.1 % or a quarter of its standard error; the FE chi-square 1.70, 1.57,
+    1.48, 1.44, 1.41, 1.40 per point over iterations 8-13), 56 FE runs, 81 s beside the
+    other tests. The 3 % on m is the least margin: 0.75 %. Four curves, not five: each
+    iteration's FE runs then fill two rounds of the two workers, not three. No
+    standard-error check here: the coarse mesh's bias against the default-mesh data is not
+    in them; tests/integration/test_fe_fit.py checks the standard errors where model and
+    data share the mesh."""
     curves = _reference(((23, 60.0), (23, 30000.0), (40, 10.0), (60, 10.0)))
     assert len(curves) == 4
     cut = [up_to_strain(c, THERMAL_STEP_MAX_STRAIN) for c in curves]

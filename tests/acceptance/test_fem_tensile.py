@@ -19,7 +19,7 @@ def dogbone_runs(table7):
     thread each: SuperLU is serial, so one process on two threads leaves a core idle most of
     the time. NUMBA_NUM_THREADS must be in the environment the children start with (read at
     import); without it the two children ran two threads each and gained only 9 %."""
-    # 500 mm/s passes the snap-back of its thermally softening neck at ~1.56 by inertia
+    # 500 mm/s passes the snap-back of its thermally softening neck at ~1.5 by inertia
     # (quasi-static, Newton stops there; docs/fem_tensile.md).
     # Mesh convergence is checked at 100 mm/min: above the rate kink at eps0 (10 mm/min sits
     # on it, where the fine mesh's yield corner costs half the solver work; fem_tensile.md,
@@ -82,7 +82,8 @@ def _adiabatic_estimate_K(mat, T0, eps_p, rate):
 
 def test_gauge_temperature_at_500_mm_per_s_matches_adiabatic_estimate(dogbone_runs,
                                                                       table7) -> None:
-    # at 150 %, before the neck's thermal collapse at ~156 % (docs/fem_tensile.md)
+    # at 150 %, where the neck's thermal collapse (between 148 and 155 %, docs/fem_tensile.md)
+    # starts in its hottest points; the gauge mean still rises smoothly (32.3 to 33.3 °C)
     r = dogbone_runs["default_500s"]
     eps_p = np.interp(1.5, r.strain_eng, r.plastic_strain_gauge)
     estimate = _adiabatic_estimate_K(table7, 296.15, eps_p, 500 / 22)

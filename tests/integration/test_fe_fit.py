@@ -16,10 +16,12 @@ from calibration.fe_fit import (
     FEFitOptions,
     curve_task,
     fe_forward,
+    fe_task,
     fit_fe,
     stalled_at,
 )
-from calibration.synth import synthesize, write_synthetic
+from calibration.forward import cache_key
+from calibration.synth import describe, synthesize, write_synthetic
 from ionoheal.paper import REFERENCE_DATA
 from material.point import uniaxial_curve
 from tests.cli_runner import run_cli
@@ -66,9 +68,9 @@ def test_fe_fit_returns_the_iterate_with_the_lowest_fe_error(table7) -> None:
     assert fit.values["n"] == pytest.approx(2.0875, rel=0.03)
 
 
-# The FE chi-square per point of the joint fit from far on FE data (tests/acceptance), its
-# iterations 0-16 (the 16 of the joint mode) with no stall rule: from iteration 9 on it wobbles
-# within 1.39-1.53 and still falls a little now and then (13, 14)
+# A recorded FE chi-square per point of a joint fit from a far start on FE data, iterations
+# 0-16 (the 16 of the joint mode) with no stall rule: from iteration 9 on it wobbles within
+# 1.39-1.53 and still falls a little now and then (13, 14)
 JOINT_FROM_FAR_CHI2 = (545.77, 117.02, 54.719, 48.689, 8.3324, 2.5998, 3.4923, 1.6846, 1.6201,
                        1.4967, 1.4670, 1.4618, 1.5269, 1.3963, 1.3939, 1.4225, 1.4179)
 
@@ -218,3 +220,19 @@ def test_synth_keeps_an_fe_curve_that_stopped_early_and_says_so(table7) -> None:
     np.testing.assert_allclose(curves[0].stress_MPa, 5.0 + curves[0].strain, rtol=1e-12)
     assert notes == ["T60C_10mmpmin ends at engineering strain 0.9: Newton did not converge "
                      "at 0.9"]
+
+
+def test_the_specimen_is_in_the_fe_tasks_key_and_the_synthetic_datasets_label(
+        table7) -> None:
+    """An FE run of the whole half-width mesh is another cache entry than its symmetric
+    part's (the two can take different load steps, docs/fem_tensile.md), and a dataset says
+    which of them made it; the default keeps the key it had without the option."""
+    part = fe_task(table7, 23.0, 10.0, 0.5, "adiabatic", "coarse")
+    half = fe_task(table7, 23.0, 10.0, 0.5, "adiabatic", "coarse", specimen="half_dogbone")
+    assert part.kwargs["options"] == {"mesh": "coarse"}
+    assert half.kwargs["options"] == {"mesh": "coarse", "specimen": "half_dogbone"}
+    assert cache_key(part) != cache_key(half)
+    assert "FE half dog-bone model, mesh default" in describe(
+        table7, "adiabatic", 0.01, 0, "fe", specimen="half_dogbone")
+    assert "FE dog-bone model (its symmetric part), mesh default" in describe(
+        table7, "adiabatic", 0.01, 0, "fe")

@@ -1,13 +1,17 @@
 """The FE tensile model — homogeneous bar against the material point, small-strain
-stiffness, mesh convergence, 200 % strain on the dog-bone, adiabatic self-heating."""
+stiffness, mesh convergence, 200 % strain on the dog-bone, adiabatic self-heating, the
+dog-bone's symmetric part against the whole half-width mesh."""
 
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from skfem import MeshHex
 
 from fem_tensile import SolverOptions, TensileCondition, TensileOptions, run_tensile
+from fem_tensile.discretization import discretize
 from fem_tensile.solver import LoadStepper
+from fem_tensile.specimen import dogbone, mirror_to_whole
 from material import params
 from material.elasticity import youngs_modulus
 from material.point import uniaxial_curve
@@ -158,3 +162,55 @@ def test_a_step_rejected_at_the_yield_corner_is_cut_to_the_largest_calm_probe() 
     assert stepper_with(0.3)._calm_step(lambda s: s, state, 1.0, None) == 0.25
     assert probes == [0.5, 0.25, 0.375, 0.3125]
     assert stepper_with(0.01)._calm_step(lambda s: s, state, 1.0, None) == 0.5 * 0.0625
+
+
+@pytest.mark.parametrize(("mesh", "strain", "share", "flow"), [("coarse", 0.32, 0.25, 0.01),
+                                                               ("default", 0.04, 0.5, 0.0)])
+def test_the_symmetric_part_gives_the_curve_of_the_whole_half_width_mesh(
+        table7, mesh, strain, share, flow) -> None:
+    """The dog-bone's symmetric part, x >= 0 (and z <= t/2 where the mesh has that plane:
+    the coarse mesh's two layers; the default mesh's three have none), against the whole
+    half-width mesh, one end clamped and the other pulled, at 500 mm/s, adiabatic, on the
+    same load steps (0.004 each, no cut at the yield corner): the coarse one through the
+    load maximum into flow, the default one elastic. Measured: 4.1e-7 (coarse) and 2.9e-8
+    (default) in engineering stress, within Newton's tolerance (the residual converged to
+    1e-6 of the reaction force). Asserted 2e-6, twice that: the pulled end at the
+    crosshead's whole speed
+    instead of half of it would move the stress by C ln 2, a plane left free by far more.
+    With the step control free the two can take different steps where a step's iteration
+    count sits at the growth threshold (coarse, 500 mm/min: 13 and 9 iterations for the
+    first step, against at most 10), and then differ by the time discretization, 0.4 % at
+    most (the load steps' bullet in docs/fem_tensile.md)."""
+    condition = TensileCondition(23.0, 30000.0, strain, "adiabatic")
+    steps = SolverOptions(first_step_strain=0.004, max_step_strain=0.004, grow=1.0,
+                          max_new_yield=1.0)
+    half = run_tensile(table7, condition, TensileOptions(mesh=mesh, specimen="half_dogbone",
+                                                         solver=steps))
+    part = run_tensile(table7, condition, TensileOptions(mesh=mesh, solver=steps))
+    assert half.completed and part.completed, (half.message, part.message)
+    assert dogbone(mesh).mesh.t.shape[1] == share * dogbone(
+        mesh, symmetric_part=False).mesh.t.shape[1]
+    np.testing.assert_array_equal(part.strain_eng, half.strain_eng)
+    assert np.max(part.plastic_strain_gauge) >= flow  # the coarse one flows
+    for name in ("stress_eng_Pa", "stress_true_Pa", "temperature_K"):
+        np.testing.assert_allclose(getattr(part, name), getattr(half, name), rtol=2e-6,
+                                   err_msg=name)
+
+
+def test_the_fields_mirror_the_part_onto_the_whole_specimen() -> None:
+    """Every symmetry plane reflected: twice the half-width mesh's volume, every element of
+    the sense of the one it mirrors, nodes on a plane shared, and a vector field odd about
+    the planes (the position from the centre) reflected onto itself."""
+    part, half = dogbone("coarse"), dogbone("coarse", symmetric_part=False)
+    centre = np.array([0.0, 0.0, 1e-3])  # on the planes x = 0, y = 0, z = t/2
+    points, cells, nodes, elems = mirror_to_whole(
+        part, part.mesh.p.T, {"from_centre_m": part.mesh.p.T - centre},
+        {"element": np.arange(part.mesh.t.shape[1])})
+    whole = MeshHex(np.ascontiguousarray(points.T), np.ascontiguousarray(cells.T))
+    assert len(points) == 2 * half.mesh.p.shape[1] - np.count_nonzero(half.mesh.p[1] == 0.0)
+    volume = discretize(whole).w.sum()
+    assert volume == pytest.approx(2.0 * discretize(half.mesh).w.sum(), rel=1e-12)
+    sense = np.sign(whole.mapping().detDF(np.full((3, 1), 0.5)).ravel())
+    assert np.all(sense == sense[0])
+    np.testing.assert_array_equal(nodes["from_centre_m"], points - centre)
+    assert np.array_equal(elems["element"], np.tile(np.arange(part.mesh.t.shape[1]), 8))
