@@ -4,7 +4,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 
-.PHONY: demo test test-fast test-slow clean
+.PHONY: demo test test-fast test-slow warm-kernels clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -31,8 +31,15 @@ test-fast: $(VENV)/.installed-test
 	$(BIN)/ruff check .
 	$(BIN)/pytest -q $(PYTEST_PARALLEL)
 
+# Every Numba kernel compiled into the cache once before the tests, the SPH solver's on one
+# core and the FE model's and material point's on the other: a fresh clone's test processes
+# and the Dask workers of their fits and sweeps then load them instead of each compiling
+# them (docs/testing.md). A kernel the warm-ups miss is compiled where it is first called.
+warm-kernels: $(VENV)/.installed-test
+	$(BIN)/python -m sph_impact.warmup & sph=$$!; $(BIN)/python -m fem_tensile.warmup && wait $$sph
+
 # everything, the acceptance tier (tests/acceptance, marked slow) included: what CI runs
-test: $(VENV)/.installed-test
+test: $(VENV)/.installed-test warm-kernels
 	$(BIN)/ruff check .
 	$(BIN)/pytest -q $(PYTEST_PARALLEL) -m "slow or not slow"
 

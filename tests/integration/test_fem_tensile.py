@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from skfem import MeshHex
 
-from fem_tensile import SolverOptions, TensileCondition, TensileOptions, run_tensile
+from fem_tensile import SolverOptions, TensileCondition, TensileOptions, run_tensile, warmup
 from fem_tensile.discretization import discretize
 from fem_tensile.solver import LoadStepper
 from fem_tensile.specimen import dogbone, mirror_to_whole
@@ -214,3 +214,10 @@ def test_the_fields_mirror_the_part_onto_the_whole_specimen() -> None:
     assert np.all(sense == sense[0])
     np.testing.assert_array_equal(nodes["from_centre_m"], points - centre)
     assert np.array_equal(elems["element"], np.tile(np.arange(part.mesh.t.shape[1]), 8))
+
+
+def test_the_warmup_runs_the_fe_model_and_the_material_point() -> None:
+    """What ``make test`` runs before the tests (fem_tensile/warmup.py): here on the kernels
+    already compiled, so it checks that the warm-up runs; that it fills an empty cache is
+    what a fresh clone's make test shows (docs/testing.md)."""
+    assert warmup.compile_kernels() > 0.0
