@@ -9,9 +9,9 @@ z <= t/2 where the mesh has a node plane there (the coarse and fine meshes; the 
 mesh's three layers have none): symmetry planes u_x = 0 on x = 0 and u_z = 0 on z = t/2,
 the end x = +L/2 pulled by half the crosshead's travel. Against the whole half-width mesh
 it gives the same curve on the same load steps, to Newton's tolerance
-(tests/integration/test_fem_tensile.py), at a quarter (x and z cut) or a half (x cut) of
-the cost. Engineering strain = crosshead travel / 22 mm (the
-grip separation of data-formats.md §1), engineering stress = force / initial gauge section.
+(tests/acceptance/test_fem_tensile.py), at a quarter (x and z cut) or a half (x cut) of
+the cost. Engineering strain = crosshead travel / 22 mm (the grip separation of
+data-formats.md §1), engineering stress = force / initial gauge section.
 
 Prismatic bar (for the verification tests): the same pull on a bar with no fillets, but with
 roller ends and symmetry planes y = 0 and z = 0, so that the deformation can stay homogeneous
@@ -113,30 +113,40 @@ def dogbone(level: str = "default", thickness_mm: float = 2.0,
     p = mesh.p.copy()
     p[1] *= 1.0 - imperfection * shape
     b = mesh.boundaries
-    pulled_old = np.unique(mesh.facets[:, b["pulled"]])
-    y_sym_old = np.unique(mesh.facets[:, b["symmetry"]])
+    ends = {name: np.unique(mesh.facets[:, b[name]]) for name in ("clamped", "pulled")}
+    y_sym = np.unique(mesh.facets[:, b["symmetry"]])
     section = geom.narrow_width * MM * thickness_mm * MM
     if not symmetric_part:
         whole = MeshHex(p, mesh.t)
-        clamped = np.unique(mesh.facets[:, b["clamped"]])
-        fixed = np.unique(np.concatenate([_dofs(clamped, (0, 1, 2)),
-                                          _dofs(pulled_old, (0, 1, 2)), _dofs(y_sym_old, (1,))]))
-        centres = p[:, mesh.t].mean(axis=1)
-        gauge = np.flatnonzero(np.abs(centres[0]) <= half_gauge)
-        return Specimen(whole, fixed, _dofs(pulled_old, (0,)), GRIP_DISTANCE_M, section, 2.0,
-                        _centre_faces(whole), gauge, 1.0, ((1, 0.0),))
-    mid_z = 0.5 * thickness_mm * MM
-    if not _mirror_symmetric(p, 0, 0.0):
+        fixed = np.unique(np.concatenate([_dofs(ends["clamped"], (0, 1, 2)),
+                                          _dofs(ends["pulled"], (0, 1, 2)), _dofs(y_sym, (1,))]))
+        return Specimen(whole, fixed, _dofs(ends["pulled"], (0,)), GRIP_DISTANCE_M, section,
+                        2.0, _centre_faces(whole), _gauge(whole, half_gauge), 1.0, ((1, 0.0),))
+    return _symmetric_part(level, MeshHex(p, mesh.t), ends["pulled"], y_sym, section,
+                           0.5 * thickness_mm * MM, half_gauge)
+
+
+def _gauge(mesh: MeshHex, half_gauge_m: float) -> np.ndarray:
+    """The elements of the narrow section."""
+    return np.flatnonzero(np.abs(mesh.p[:, mesh.t].mean(axis=1)[0]) <= half_gauge_m)
+
+
+def _symmetric_part(level: str, mesh: MeshHex, pulled: np.ndarray, y_sym: np.ndarray,
+                    section_m2: float, mid_z: float, half_gauge_m: float) -> Specimen:
+    """The part x >= 0 (and z <= t/2 where the mesh has that node plane) of the half-width
+    mesh, pulled and y = 0 its nodes there, with its symmetry planes."""
+    if not _mirror_symmetric(mesh.p, 0, 0.0):
         raise ValueError(f"the {level} dog-bone mesh is not mirror symmetric about x = 0")
-    cut_z = (bool(np.isclose(p[2], mid_z, rtol=0.0, atol=1e-9).any())
-             and _mirror_symmetric(p, 2, mid_z))
-    centres = p[:, mesh.t].mean(axis=1)
+    cut_z = (bool(np.isclose(mesh.p[2], mid_z, rtol=0.0, atol=1e-9).any())
+             and _mirror_symmetric(mesh.p, 2, mid_z))
+    centres = mesh.p[:, mesh.t].mean(axis=1)
     keep = centres[0] > 0.0
     if cut_z:
         keep &= centres[2] < mid_z
-    part, index = _keep_elements(MeshHex(p, mesh.t), keep)
-    pulled, y_sym = index[pulled_old], index[y_sym_old]
+    part, index = _keep_elements(mesh, keep)
+    pulled, y_sym = index[pulled], index[y_sym]
     pulled, y_sym = pulled[pulled >= 0], y_sym[y_sym >= 0]  # -1: a node of the cut-off part
+
     def on(axis: int, value: float) -> np.ndarray:
         return np.flatnonzero(np.isclose(part.p[axis], value, rtol=0.0, atol=1e-9))
 
@@ -146,12 +156,10 @@ def dogbone(level: str = "default", thickness_mm: float = 2.0,
         constrained.append(_dofs(on(2, mid_z), (2,)))
         planes.append((2, mid_z))
     planes.append((1, 0.0))  # the mesh's own cut: the fields show the whole width too
-    cx = part.p[:, part.t].mean(axis=1)[0]
-    gauge = np.flatnonzero(np.abs(cx) <= half_gauge)
     share = 0.5  # each end moves half the crosshead's travel away from the fixed centre
     return Specimen(part, np.unique(np.concatenate(constrained)), _dofs(pulled, (0,)),
-                    share * GRIP_DISTANCE_M, section, 4.0 if cut_z else 2.0,
-                    _centre_faces(part), gauge, share, tuple(planes))
+                    share * GRIP_DISTANCE_M, section_m2, 4.0 if cut_z else 2.0,
+                    _centre_faces(part), _gauge(part, half_gauge_m), share, tuple(planes))
 
 
 def prismatic_bar(length_mm: float = 22.0, width_mm: float = 4.8, thickness_mm: float = 2.0,

@@ -1,5 +1,6 @@
 """The FE dog-bone: 200 % strain, mesh convergence, adiabatic self-heating against a closed
-form, inertia where the motion is steady."""
+form, inertia where the motion is steady, the symmetric part against the whole half-width
+mesh."""
 
 import multiprocessing
 import os
@@ -104,3 +105,29 @@ def test_inertia_leaves_the_steady_curve_unchanged(table7) -> None:
     strain = static.strain_eng[1:]
     np.testing.assert_allclose(np.interp(strain, dynamic.strain_eng, dynamic.stress_eng_Pa),
                                static.stress_eng_Pa[1:], rtol=2e-5)
+
+
+def test_the_symmetric_part_gives_the_curve_of_the_whole_half_width_mesh(table7) -> None:
+    """The coarse dog-bone's symmetric part (x >= 0, z <= t/2: a quarter) against the whole
+    half-width mesh, one end clamped and the other pulled, at 500 mm/s, adiabatic, on the
+    same load steps (0.004 each, no cut at the yield corner) through the load maximum into
+    flow, where the rate and the heating act. Measured 4.1e-7 in engineering stress, within
+    Newton's tolerance (the residual converged to 1e-6 of the reaction force). Asserted
+    2e-6, twice that: the pulled end at the crosshead's whole speed instead of half of it
+    would move the stress by C ln 2, a plane left free by far more. With the step control
+    free the two can take different steps where a step's iteration count sits at the growth
+    threshold (coarse, 500 mm/min: 13 and 9 iterations for the first step, against at most
+    10), and then differ by the time discretization, 0.44 % at most there (docs/fem_tensile.md,
+    "Specimen and boundary conditions")."""
+    condition = TensileCondition(23.0, 30000.0, 0.32, "adiabatic")
+    steps = SolverOptions(first_step_strain=0.004, max_step_strain=0.004, grow=1.0,
+                          max_new_yield=1.0)
+    half = run_tensile(table7, condition, TensileOptions(mesh="coarse",
+                                                         specimen="half_dogbone", solver=steps))
+    part = run_tensile(table7, condition, TensileOptions(mesh="coarse", solver=steps))
+    assert half.completed and part.completed, (half.message, part.message)
+    np.testing.assert_array_equal(part.strain_eng, half.strain_eng)
+    assert np.max(part.plastic_strain_gauge) > 0.01  # it flows
+    for name in ("stress_eng_Pa", "stress_true_Pa", "temperature_K"):
+        np.testing.assert_allclose(getattr(part, name), getattr(half, name), rtol=2e-6,
+                                   err_msg=name)

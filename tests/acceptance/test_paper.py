@@ -3,9 +3,8 @@ Dask (five reference curves cut at 30 % strain, at most two FE iterations a stag
 two impacts to 4 us with each plate model, coarse Taylor bars), every section present, every
 number of the report traced to the run's records, the records against the files the steps
 wrote, the report in a browser, and a resume that recomputes nothing. The chain is under test
-here, not the calibration (test_calibration_on_fe_data.py): two iterations a step run 18 FE
-runs where the default 8 ran 39: the fixture takes 127 s on two cores, and the command on
-the same settings with 8 took 172 s."""
+here, not the calibration (test_calibration_on_fe_data.py), so a stage-2 step stops after
+two FE iterations where the command's default allows 8."""
 
 from __future__ import annotations
 

@@ -164,26 +164,19 @@ def test_a_step_rejected_at_the_yield_corner_is_cut_to_the_largest_calm_probe() 
     assert stepper_with(0.01)._calm_step(lambda s: s, state, 1.0, None) == 0.5 * 0.0625
 
 
-@pytest.mark.parametrize(("mesh", "strain", "share", "flow"), [("coarse", 0.32, 0.25, 0.01),
-                                                               ("default", 0.04, 0.5, 0.0)])
-def test_the_symmetric_part_gives_the_curve_of_the_whole_half_width_mesh(
-        table7, mesh, strain, share, flow) -> None:
-    """The dog-bone's symmetric part, x >= 0 (and z <= t/2 where the mesh has that plane:
-    the coarse mesh's two layers; the default mesh's three have none), against the whole
-    half-width mesh, one end clamped and the other pulled, at 500 mm/s, adiabatic, on the
-    same load steps (0.004 each, no cut at the yield corner): the coarse one through the
-    load maximum into flow, the default one elastic. Measured: 4.1e-7 (coarse) and 2.9e-8
-    (default) in engineering stress, within Newton's tolerance (the residual converged to
-    1e-6 of the reaction force). Asserted 2e-6, twice that: the pulled end at the
-    crosshead's whole speed
-    instead of half of it would move the stress by C ln 2, a plane left free by far more.
-    With the step control free the two can take different steps where a step's iteration
-    count sits at the growth threshold (coarse, 500 mm/min: 13 and 9 iterations for the
-    first step, against at most 10), and then differ by the time discretization, 0.4 % at
-    most (the load steps' bullet in docs/fem_tensile.md)."""
-    condition = TensileCondition(23.0, 30000.0, strain, "adiabatic")
-    steps = SolverOptions(first_step_strain=0.004, max_step_strain=0.004, grow=1.0,
-                          max_new_yield=1.0)
+@pytest.mark.parametrize(("mesh", "share"), [("coarse", 0.25), ("default", 0.5)])
+def test_the_symmetric_part_gives_the_elastic_curve_of_the_whole_half_width_mesh(
+        table7, mesh, share) -> None:
+    """The cheap sibling of the acceptance check (tests/acceptance/test_fem_tensile.py): the
+    dog-bone's symmetric part, x >= 0 (and z <= t/2 where the mesh has that plane: the
+    coarse mesh's two layers; the default mesh's three have none), against the whole
+    half-width mesh on the same five elastic load steps of 0.004 at 500 mm/s: a plane left
+    free or a wrong force factor shows here; the share of the crosshead speed shows only
+    where the rate acts, in flow, which the acceptance check reaches. Measured 2.9e-8
+    (default); asserted 2e-6, twice Newton's tolerance (the residual converged to 1e-6 of
+    the reaction force)."""
+    condition = TensileCondition(23.0, 30000.0, 0.02, "adiabatic")
+    steps = SolverOptions(first_step_strain=0.004, max_step_strain=0.004, grow=1.0)
     half = run_tensile(table7, condition, TensileOptions(mesh=mesh, specimen="half_dogbone",
                                                          solver=steps))
     part = run_tensile(table7, condition, TensileOptions(mesh=mesh, solver=steps))
@@ -191,8 +184,7 @@ def test_the_symmetric_part_gives_the_curve_of_the_whole_half_width_mesh(
     assert dogbone(mesh).mesh.t.shape[1] == share * dogbone(
         mesh, symmetric_part=False).mesh.t.shape[1]
     np.testing.assert_array_equal(part.strain_eng, half.strain_eng)
-    assert np.max(part.plastic_strain_gauge) >= flow  # the coarse one flows
-    for name in ("stress_eng_Pa", "stress_true_Pa", "temperature_K"):
+    for name in ("stress_eng_Pa", "stress_true_Pa"):
         np.testing.assert_allclose(getattr(part, name), getattr(half, name), rtol=2e-6,
                                    err_msg=name)
 
