@@ -120,8 +120,8 @@ def synthesize(
 ) -> list[TensileCurve]:
     """Curves for each condition, with noise: ``model="point"`` gives the material-point
     model's true curves (measure = true), ``model="fe"`` the FE dog-bone's engineering curves
-    (measure = engineering; on ``runner``, a ForwardRunner, when given; ``specimen``: its
-    symmetric part, or "half_dogbone", the whole half-width mesh). noise: the relative
+    (measure = engineering; on ``runner``, a ForwardRunner, when given; ``specimen``: as
+    fem_tensile.TensileOptions has it). noise: the relative
     part; noise_floor_MPa, noise_correlation, noise_process: module docstring."""
     if isinstance(n_points, bool) or not isinstance(n_points, int | np.integer) or n_points < 1:
         raise InputError(f"--points: expected an integer >= 1, got {n_points}")
@@ -179,13 +179,13 @@ def describe_noise(noise: float, floor_MPa: float = 0.0, correlation: float = 0.
 
 def describe(material: Material, thermal: str, noise: float, seed: int,
              model: str = "point", mesh: str = "default", noise_floor_MPa: float = 0.0,
-             noise_correlation: float = 0.0, noise_process: str = "ar1",
-             specimen: str = "dogbone") -> str:
+             noise_correlation: float = 0.0, noise_process: str = "ar1") -> str:
     ext = ";".join(f"{k}({','.join(f'{c}={v:g}' for c, v in v.items())})"
                    for k, v in material.extensions.items()) or "none"
+    # the half dog-bone is the model either way: its quarter (specimen "dogbone" on a mesh
+    # with a mid-thickness plane) gives its curves to Newton's tolerance (fem_tensile.md)
     source = ("material-point model, data-format §2" if model == "point"
-              else f"FE half dog-bone model, mesh {mesh}" if specimen == "half_dogbone"
-              else f"FE dog-bone model (its symmetric part), mesh {mesh}")
+              else f"FE half dog-bone model, mesh {mesh}")
     return (f"SYNTHETIC data made by 'ionoheal synth' ({source}): params={material.name} "
             f"extensions={ext} thermal={thermal} "
             f"{describe_noise(noise, noise_floor_MPa, noise_correlation, noise_process)} "
@@ -198,8 +198,7 @@ def write_synthetic(out: Path, material: Material, conditions: Sequence[Conditio
     curves = synthesize(material, conditions, thermal, noise, seed, notes=notes, **kwargs)
     label = describe(material, thermal, noise, seed, kwargs.get("model", "point"),
                      kwargs.get("mesh", "default"), kwargs.get("noise_floor_MPa", 0.0),
-                     kwargs.get("noise_correlation", 0.0), kwargs.get("noise_process", "ar1"),
-                     kwargs.get("specimen", "dogbone"))
+                     kwargs.get("noise_correlation", 0.0), kwargs.get("noise_process", "ar1"))
     for line in notes:
         print(f"ionoheal synth: note: {line}")
     return write_tensile_dataset(out, curves, "\n".join([label, *notes]))

@@ -4,14 +4,17 @@ Dog-bone (paper §2.4, Fig. 1): the mesh is the half width (y >= 0) with a symme
 y = 0, one end clamped as a grip and the other pulled at the crosshead speed (u_x = delta,
 u_y = u_z = 0). Grips, pull, geometry and the width imperfection are also symmetric about the
 mid-length plane x = 0 (about the specimen's centre, which stays put while both ends move
-apart) and the mid-thickness plane z = t/2, so the model solves the part x >= 0, and
-z <= t/2 where the mesh has a node plane there (the coarse and fine meshes; the default
-mesh's three layers have none): symmetry planes u_x = 0 on x = 0 and u_z = 0 on z = t/2,
-the end x = +L/2 pulled by half the crosshead's travel. Against the whole half-width mesh
-it gives the same curve on the same load steps, to Newton's tolerance
-(tests/acceptance/test_fem_tensile.py), at a quarter (x and z cut) or a half (x cut) of
-the cost. Engineering strain = crosshead travel / 22 mm (the grip separation of
-data-formats.md §1), engineering stress = force / initial gauge section.
+apart) and the mid-thickness plane z = t/2, so where the mesh has a node plane at z = t/2
+(the coarse and fine meshes) the model solves the quarter x >= 0, z <= t/2 of it: symmetry
+planes u_x = 0 on x = 0 and u_z = 0 on z = t/2, the end x = +L/2 pulled by half the
+crosshead's travel. Against the whole half-width mesh it gives the same curve on the same
+load steps, to Newton's tolerance (tests/acceptance/test_fem_tensile.py), at a quarter of
+the cost. The default mesh (three layers, no mid-thickness plane) is solved whole: it made
+the bundled reference data, and its diagnosis needs the very runs that made them (an x cut
+alone moves the 40 and 60 °C necks' thermal collapse by a load step or two, and the
+diagnosis reads those points as structure; docs/fem_tensile.md). Engineering strain =
+crosshead travel / 22 mm (the grip separation of data-formats.md §1), engineering stress =
+force / initial gauge section.
 
 Prismatic bar (for the verification tests): the same pull on a bar with no fillets, but with
 roller ends and symmetry planes y = 0 and z = 0, so that the deformation can stay homogeneous
@@ -96,9 +99,10 @@ def _keep_elements(mesh: MeshHex, keep: np.ndarray) -> tuple[MeshHex, np.ndarray
 
 def dogbone(level: str = "default", thickness_mm: float = 2.0,
             imperfection: float = 2e-3, symmetric_part: bool = True) -> Specimen:
-    """The dog-bone's symmetric part (module docstring), with a smooth width imperfection in
-    the gauge; symmetric_part=False: the whole half-width mesh, one end clamped and the
-    other pulled by the crosshead's whole travel (what the part is checked against).
+    """The dog-bone's symmetric part where the mesh has one (module docstring), else the
+    whole half-width mesh, with a smooth width imperfection in the gauge;
+    symmetric_part=False: the whole half-width mesh, one end clamped and the other pulled by
+    the crosshead's whole travel (what the part is checked against).
 
     A perfect specimen reaches its load maximum as a bifurcation: Newton must pick the necked
     branch by itself and needs steps 100x smaller there. A width reduction of `imperfection`
@@ -116,14 +120,15 @@ def dogbone(level: str = "default", thickness_mm: float = 2.0,
     ends = {name: np.unique(mesh.facets[:, b[name]]) for name in ("clamped", "pulled")}
     y_sym = np.unique(mesh.facets[:, b["symmetry"]])
     section = geom.narrow_width * MM * thickness_mm * MM
-    if not symmetric_part:
+    mid_z = 0.5 * thickness_mm * MM
+    if not (symmetric_part and np.isclose(p[2], mid_z, rtol=0.0, atol=1e-9).any()):
         whole = MeshHex(p, mesh.t)
         fixed = np.unique(np.concatenate([_dofs(ends["clamped"], (0, 1, 2)),
                                           _dofs(ends["pulled"], (0, 1, 2)), _dofs(y_sym, (1,))]))
         return Specimen(whole, fixed, _dofs(ends["pulled"], (0,)), GRIP_DISTANCE_M, section,
                         2.0, _centre_faces(whole), _gauge(whole, half_gauge), 1.0, ((1, 0.0),))
-    return _symmetric_part(level, MeshHex(p, mesh.t), ends["pulled"], y_sym, section,
-                           0.5 * thickness_mm * MM, half_gauge)
+    return _symmetric_part(level, MeshHex(p, mesh.t), ends["pulled"], y_sym, section, mid_z,
+                           half_gauge)
 
 
 def _gauge(mesh: MeshHex, half_gauge_m: float) -> np.ndarray:
@@ -133,33 +138,27 @@ def _gauge(mesh: MeshHex, half_gauge_m: float) -> np.ndarray:
 
 def _symmetric_part(level: str, mesh: MeshHex, pulled: np.ndarray, y_sym: np.ndarray,
                     section_m2: float, mid_z: float, half_gauge_m: float) -> Specimen:
-    """The part x >= 0 (and z <= t/2 where the mesh has that node plane) of the half-width
-    mesh, pulled and y = 0 its nodes there, with its symmetry planes."""
-    if not _mirror_symmetric(mesh.p, 0, 0.0):
-        raise ValueError(f"the {level} dog-bone mesh is not mirror symmetric about x = 0")
-    cut_z = (bool(np.isclose(mesh.p[2], mid_z, rtol=0.0, atol=1e-9).any())
-             and _mirror_symmetric(mesh.p, 2, mid_z))
+    """The quarter x >= 0, z <= t/2 of the half-width mesh (pulled and y_sym: its nodes at
+    the pulled end and on y = 0), with its symmetry planes."""
+    for axis, plane in ((0, 0.0), (2, mid_z)):
+        if not _mirror_symmetric(mesh.p, axis, plane):
+            raise ValueError(f"the {level} dog-bone mesh is not mirror symmetric about "
+                             f"{'xyz'[axis]} = {plane * 1e3:g} mm")
     centres = mesh.p[:, mesh.t].mean(axis=1)
-    keep = centres[0] > 0.0
-    if cut_z:
-        keep &= centres[2] < mid_z
-    part, index = _keep_elements(mesh, keep)
+    part, index = _keep_elements(mesh, (centres[0] > 0.0) & (centres[2] < mid_z))
     pulled, y_sym = index[pulled], index[y_sym]
     pulled, y_sym = pulled[pulled >= 0], y_sym[y_sym >= 0]  # -1: a node of the cut-off part
 
     def on(axis: int, value: float) -> np.ndarray:
         return np.flatnonzero(np.isclose(part.p[axis], value, rtol=0.0, atol=1e-9))
 
-    constrained = [_dofs(pulled, (0, 1, 2)), _dofs(y_sym, (1,)), _dofs(on(0, 0.0), (0,))]
-    planes = [(0, 0.0)]
-    if cut_z:
-        constrained.append(_dofs(on(2, mid_z), (2,)))
-        planes.append((2, mid_z))
-    planes.append((1, 0.0))  # the mesh's own cut: the fields show the whole width too
+    fixed = np.unique(np.concatenate([_dofs(pulled, (0, 1, 2)), _dofs(y_sym, (1,)),
+                                      _dofs(on(0, 0.0), (0,)), _dofs(on(2, mid_z), (2,))]))
     share = 0.5  # each end moves half the crosshead's travel away from the fixed centre
-    return Specimen(part, np.unique(np.concatenate(constrained)), _dofs(pulled, (0,)),
-                    share * GRIP_DISTANCE_M, section_m2, 4.0 if cut_z else 2.0,
-                    _centre_faces(part), _gauge(part, half_gauge_m), share, tuple(planes))
+    # the fields show the whole specimen: mirrored through the cuts and the mesh's own y = 0
+    planes = ((0, 0.0), (2, mid_z), (1, 0.0))
+    return Specimen(part, fixed, _dofs(pulled, (0,)), share * GRIP_DISTANCE_M, section_m2,
+                    4.0, _centre_faces(part), _gauge(part, half_gauge_m), share, planes)
 
 
 def prismatic_bar(length_mm: float = 22.0, width_mm: float = 4.8, thickness_mm: float = 2.0,

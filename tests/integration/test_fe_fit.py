@@ -21,7 +21,7 @@ from calibration.fe_fit import (
     stalled_at,
 )
 from calibration.forward import cache_key
-from calibration.synth import describe, synthesize, write_synthetic
+from calibration.synth import synthesize, write_synthetic
 from ionoheal.paper import REFERENCE_DATA
 from material.point import uniaxial_curve
 from tests.cli_runner import run_cli
@@ -222,17 +222,12 @@ def test_synth_keeps_an_fe_curve_that_stopped_early_and_says_so(table7) -> None:
                      "at 0.9"]
 
 
-def test_the_specimen_is_in_the_fe_tasks_key_and_the_synthetic_datasets_label(
-        table7) -> None:
-    """An FE run of the whole half-width mesh is another cache entry than its symmetric
-    part's (the two can take different load steps, docs/fem_tensile.md), and a dataset says
-    which of them made it; the default keeps the key it had without the option."""
+def test_the_specimen_is_in_the_fe_tasks_key(table7) -> None:
+    """An FE run of the whole half-width mesh is another cache entry than its quarter's
+    (the two can take different load steps, docs/fem_tensile.md); the default specimen adds
+    nothing to the key."""
     part = fe_task(table7, 23.0, 10.0, 0.5, "adiabatic", "coarse")
     half = fe_task(table7, 23.0, 10.0, 0.5, "adiabatic", "coarse", specimen="half_dogbone")
     assert part.kwargs["options"] == {"mesh": "coarse"}
     assert half.kwargs["options"] == {"mesh": "coarse", "specimen": "half_dogbone"}
     assert cache_key(part) != cache_key(half)
-    assert "FE half dog-bone model, mesh default" in describe(
-        table7, "adiabatic", 0.01, 0, "fe", specimen="half_dogbone")
-    assert "FE dog-bone model (its symmetric part), mesh default" in describe(
-        table7, "adiabatic", 0.01, 0, "fe")

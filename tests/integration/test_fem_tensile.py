@@ -164,25 +164,25 @@ def test_a_step_rejected_at_the_yield_corner_is_cut_to_the_largest_calm_probe() 
     assert stepper_with(0.01)._calm_step(lambda s: s, state, 1.0, None) == 0.5 * 0.0625
 
 
-@pytest.mark.parametrize(("mesh", "share"), [("coarse", 0.25), ("default", 0.5)])
 def test_the_symmetric_part_gives_the_elastic_curve_of_the_whole_half_width_mesh(
-        table7, mesh, share) -> None:
+        table7) -> None:
     """The cheap sibling of the acceptance check (tests/acceptance/test_fem_tensile.py): the
-    dog-bone's symmetric part, x >= 0 (and z <= t/2 where the mesh has that plane: the
-    coarse mesh's two layers; the default mesh's three have none), against the whole
-    half-width mesh on the same five elastic load steps of 0.004 at 500 mm/s: a plane left
-    free or a wrong force factor shows here; the share of the crosshead speed shows only
-    where the rate acts, in flow, which the acceptance check reaches. Measured 2.9e-8
-    (default); asserted 2e-6, twice Newton's tolerance (the residual converged to 1e-6 of
-    the reaction force)."""
+    coarse dog-bone's quarter, x >= 0, z <= t/2, against the whole half-width mesh on the
+    same five elastic load steps of 0.004 at 500 mm/s: a plane left free or a wrong force
+    factor shows here; the share of the crosshead speed shows only where the rate acts, in
+    flow, which the acceptance check reaches. Asserted 2e-6, twice Newton's tolerance (the
+    residual converged to 1e-6 of the reaction force). The default mesh, which has no
+    mid-thickness plane, is solved whole (fem_tensile/specimen.py)."""
     condition = TensileCondition(23.0, 30000.0, 0.02, "adiabatic")
     steps = SolverOptions(first_step_strain=0.004, max_step_strain=0.004, grow=1.0)
-    half = run_tensile(table7, condition, TensileOptions(mesh=mesh, specimen="half_dogbone",
-                                                         solver=steps))
-    part = run_tensile(table7, condition, TensileOptions(mesh=mesh, solver=steps))
+    half = run_tensile(table7, condition, TensileOptions(mesh="coarse",
+                                                         specimen="half_dogbone", solver=steps))
+    part = run_tensile(table7, condition, TensileOptions(mesh="coarse", solver=steps))
     assert half.completed and part.completed, (half.message, part.message)
-    assert dogbone(mesh).mesh.t.shape[1] == share * dogbone(
-        mesh, symmetric_part=False).mesh.t.shape[1]
+    elements = {(mesh, cut): dogbone(mesh, symmetric_part=cut).mesh.t.shape[1]
+                for mesh in ("coarse", "default") for cut in (True, False)}
+    assert elements["coarse", True] * 4 == elements["coarse", False]
+    assert elements["default", True] == elements["default", False]
     np.testing.assert_array_equal(part.strain_eng, half.strain_eng)
     for name in ("stress_eng_Pa", "stress_true_Pa"):
         np.testing.assert_allclose(getattr(part, name), getattr(half, name), rtol=2e-6,
