@@ -54,9 +54,10 @@ class TensileCondition:
 
 @dataclass(frozen=True)
 class TensileOptions:
-    # "dogbone": its symmetric part (fem_tensile/specimen.py); "half_dogbone": the whole
-    # half-width mesh, the paper's model, two to four times slower, what the part is checked
-    # against; "bar": prismatic, for verification
+    # "dogbone": its quarter where the mesh has a mid-thickness plane (coarse, fine), else the
+    # whole half-width mesh (fem_tensile/specimen.py); "half_dogbone": the whole half-width
+    # mesh on any mesh, the paper's model, what the quarter is checked against (four times
+    # slower on the coarse and fine meshes); "bar": prismatic, for verification
     specimen: str = "dogbone"
     mesh: str = "default"
     thickness_mm: float = 2.0
@@ -101,7 +102,8 @@ def _specimen(options: TensileOptions) -> Specimen:
 
 def _fields(spec: Specimen, rec: StepRecord):
     """The whole specimen's fields at a step (the model mirrored through its symmetry
-    planes): displacement from the specimen's centre, which stays put, and per element."""
+    planes): displacements as the model has them (from the specimen's centre for the
+    quarter, from the clamped end for the whole half-width mesh), and per element."""
     from skfem import MeshHex  # noqa: PLC0415 - only needed when fields are asked for
     from skfem.io.meshio import to_meshio  # noqa: PLC0415 (skfem's node order -> VTK's)
 
